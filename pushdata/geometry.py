@@ -1,0 +1,159 @@
+"""Planar polygon geometry: orientation, area, centroid, triangulation and convex decomposition.
+
+All coordinates are 2D, in whatever frame the caller passes (usually the body frame, metres).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "signed_area",
+    "polygon_centroid",
+    "orient_clockwise",
+    "triangulate",
+    "convex_decomposition",
+    "is_convex",
+    "rotation_matrix",
+    "wrap_angle",
+    "body_to_world",
+]
+
+
+def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
+    """Wrap angles (radians) to (-pi, pi]."""
+    wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
+    return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
+
+
+def rotation_matrix(theta: float) -> np.ndarray:
+    """2x2 rotation matrix ``R(theta)`` taking body-frame vectors to the world frame."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+def body_to_world(points_body: np.ndarray, state: np.ndarray) -> np.ndarray:
+    """Move body-frame points ``(..., 2)`` to the world frame for state ``[x, y, theta]`` (m, m, rad)."""
+    rot = rotation_matrix(float(state[2]))
+    return np.asarray(points_body) @ rot.T + np.asarray(state[:2])
+
+
+def signed_area(vertices: np.ndarray) -> float:
+    """Shoelace area of a closed polygon ``(V, 2)``: positive counter-clockwise, negative clockwise."""
+    x, y = vertices[:, 0], vertices[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def polygon_centroid(vertices: np.ndarray) -> np.ndarray:
+    """Area centroid ``(2,)`` of a simple polygon ``(V, 2)``."""
+    x, y = vertices[:, 0], vertices[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    area = 0.5 * cross.sum()
+    cx = ((x + xn) * cross).sum() / (6.0 * area)
+    cy = ((y + yn) * cross).sum() / (6.0 * area)
+    return np.array([cx, cy])
+
+
+def orient_clockwise(vertices: np.ndarray) -> np.ndarray:
+    """Return the vertices in clockwise order (the order the perimeter table is numbered in)."""
+    return vertices if signed_area(vertices) < 0 else vertices[::-1].copy()
+
+
+def _cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+
+
+def _point_in_triangle(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> bool:
+    return _cross(a, b, p) >= -1e-15 and _cross(b, c, p) >= -1e-15 and _cross(c, a, p) >= -1e-15
+
+
+def triangulate(vertices: np.ndarray) -> list[tuple[int, int, int]]:
+    """Ear-clipping triangulation of a simple polygon.
+
+    Args:
+        vertices: ``(V, 2)`` polygon, any orientation, without a repeated closing vertex.
+
+    Returns:
+        Counter-clockwise index triples into ``vertices``.
+    """
+    n = len(vertices)
+    ccw = signed_area(vertices) > 0
+    order = list(range(n)) if ccw else list(range(n))[::-1]
+    triangles: list[tuple[int, int, int]] = []
+    guard = 0
+    while len(order) > 3:
+        guard += 1
+        if guard > 10 * n * n:
+            raise ValueError("triangulation failed: is the polygon simple?")
+        m = len(order)
+        for k in range(m):
+            i_prev, i, i_next = order[k - 1], order[k], order[(k + 1) % m]
+            a, b, c = vertices[i_prev], vertices[i], vertices[i_next]
+            if _cross(a, b, c) <= 1e-15:  # reflex or degenerate corner: not an ear
+                continue
+            if any(
+                _point_in_triangle(vertices[j], a, b, c)
+                for j in order
+                if j not in (i_prev, i, i_next) and not np.allclose(vertices[j], a)
+                and not np.allclose(vertices[j], b) and not np.allclose(vertices[j], c)
+            ):
+                continue
+            triangles.append((i_prev, i, i_next))
+            del order[k]
+            break
+        else:
+            # only collinear corners left: drop one and continue
+            del order[0]
+    if len(order) == 3 and abs(_cross(*(vertices[j] for j in order))) > 1e-15:
+        triangles.append((order[0], order[1], order[2]))
+    return triangles
+
+
+def is_convex(vertices: np.ndarray) -> bool:
+    """True when a counter-clockwise polygon ``(V, 2)`` has no reflex corner."""
+    n = len(vertices)
+    return all(_cross(vertices[k - 1], vertices[k], vertices[(k + 1) % n]) >= -1e-12 for k in range(n))
+
+
+def convex_decomposition(vertices: np.ndarray) -> list[np.ndarray]:
+    """Split a simple polygon into convex pieces exactly (Hertel-Mehlhorn on an ear-clipping triangulation).
+
+    The union of the pieces is the polygon; no approximation is made. At most four times the optimal
+    number of pieces are returned, which is plenty for collision geometry.
+
+    Args:
+        vertices: ``(V, 2)`` simple polygon.
+
+    Returns:
+        A list of ``(k, 2)`` counter-clockwise convex polygons.
+    """
+    pieces: list[list[int]] = [list(t) for t in triangulate(vertices)]
+    merged = True
+    while merged:
+        merged = False
+        for a in range(len(pieces)):
+            for b in range(a + 1, len(pieces)):
+                candidate = _merge_along_shared_edge(pieces[a], pieces[b])
+                if candidate is not None and is_convex(vertices[candidate]):
+                    pieces[a] = candidate
+                    del pieces[b]
+                    merged = True
+                    break
+            if merged:
+                break
+    return [vertices[p].copy() for p in pieces]
+
+
+def _merge_along_shared_edge(first: list[int], second: list[int]) -> list[int] | None:
+    """Join two CCW index loops sharing one edge (i, j) in first and (j, i) in second."""
+    n1, n2 = len(first), len(second)
+    for k in range(n1):
+        i, j = first[k], first[(k + 1) % n1]
+        for m in range(n2):
+            if second[m] == j and second[(m + 1) % n2] == i:
+                # walk first from j around to i, then second from i (exclusive) around to j (exclusive)
+                loop = [first[(k + 1 + t) % n1] for t in range(n1)]  # starts at j, ends at i
+                rest = [second[(m + 2 + t) % n2] for t in range(n2 - 2)]  # after i, before j
+                return loop + rest
+    return None
