@@ -1,0 +1,413 @@
+"""Reading and writing pushdata HDF5 files (layout in :mod:`pushdata.schema`).
+
+Writes are atomic: the file is written under a temporary name in the target folder and moved into place
+only when complete, so a crash never leaves a file that looks complete, and an existing file is never
+overwritten unless asked. Reads check the format name and schema version, and (by default) validate
+shapes, dtypes, finiteness and bounds; every problem becomes a :class:`~pushdata.errors.DatasetError`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from pushdata import schema as S
+from pushdata.errors import DatasetError, PushctlError, SchemaVersionError
+from pushdata.shapes import Shape
+
+__all__ = ["TrajectoryRecord", "Transitions", "Dataset", "write_dataset", "load", "clouds_world"]
+
+
+@dataclass(frozen=True)
+class TrajectoryRecord:
+    """One collected trajectory, as the collector hands it to the writer.
+
+    Attributes:
+        states: ``(T+1, 3)`` world-frame states ``[x, y, theta]`` (m, rad); ``T`` may be 0.
+        actions: ``(T, 3)`` actions ``[p, phi, l]`` taken between consecutive states.
+        status: ``"ok"`` or the failure reason that ended the trajectory early.
+        seed: seed of the trajectory's random generator.
+        index: index of the trajectory in its build.
+    """
+
+    states: np.ndarray
+    actions: np.ndarray
+    status: str
+    seed: int
+    index: int
+
+
+@dataclass(frozen=True)
+class Transitions:
+    """Valid transitions as flat numpy arrays (``N`` rows; world frame, m and rad).
+
+    ``state``/``next_state`` ``(N, 3)`` float64, ``action`` ``(N, 3)`` float64 ``[p, phi, l]``,
+    ``trajectory`` and ``step`` ``(N,)`` int64, ``cloud``/``next_cloud`` ``(N, n_cloud, 2)`` float32 or None.
+    """
+
+    state: np.ndarray
+    action: np.ndarray
+    next_state: np.ndarray
+    trajectory: np.ndarray
+    step: np.ndarray
+    cloud: np.ndarray | None = None
+    next_cloud: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.state)
+
+
+def clouds_world(cloud_body: np.ndarray, states: np.ndarray) -> np.ndarray:
+    """Move the body cloud ``(N, 2)`` to the world frame for each state ``(M, 3)``; returns ``(M, N, 2)``."""
+    cos, sin = np.cos(states[:, 2]), np.sin(states[:, 2])
+    x = cloud_body[None, :, 0] * cos[:, None] - cloud_body[None, :, 1] * sin[:, None] + states[:, None, 0]
+    y = cloud_body[None, :, 0] * sin[:, None] + cloud_body[None, :, 1] * cos[:, None] + states[:, None, 1]
+    return np.stack([x, y], axis=-1)
+
+
+# ---------------------------------------------------------------------- writing
+def write_dataset(
+    path: str | Path,
+    shape: Shape,
+    trajectories: Sequence[TrajectoryRecord],
+    *,
+    seed: int,
+    sim_config: dict[str, Any],
+    collect_config: dict[str, Any],
+    command: str = "",
+    overwrite: bool = False,
+) -> Path:
+    """Write trajectories to a new dataset file, atomically.
+
+    Args:
+        path: target ``.h5`` path; its folder is created if needed.
+        shape: the pushed shape (its tables are stored in ``/shape``).
+        trajectories: the records, in build order.
+        seed: the build's seed.
+        sim_config: ``SimConfig.to_dict()`` of the simulator that made the data.
+        collect_config: the collector's settings (``CollectConfig.to_dict()``).
+        command: the shell command that built the file, for the dataset card.
+        overwrite: replace an existing file (only once the new one is complete).
+
+    Returns:
+        The path written.
+    """
+    from pushdata import __version__
+
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise DatasetError(f"{str(path)!r} already exists; choose another --out or pass --overwrite.")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    states, actions, offsets = _concatenate(trajectories)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
+    os.close(fd)
+    try:
+        with h5py.File(tmp_name, "w") as f:
+            attrs = {
+                "format": S.FORMAT_NAME,
+                "schema_version": S.SCHEMA_VERSION,
+                "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                "package_version": __version__,
+                "seed": int(seed),
+                "command": command,
+                "shape_name": shape.name,
+                "shape": json.dumps(shape.to_dict()),
+                "sim_config": json.dumps(sim_config, sort_keys=True),
+                "collect_config": json.dumps(collect_config, sort_keys=True),
+                "n_trajectories": len(trajectories),
+                "n_transitions": len(actions),
+            }
+            f.attrs.update(attrs)
+            group = f.create_group(S.SHAPE_GROUP)
+            group.attrs.update({"thickness": shape.thickness, "mass": shape.mass, "friction": shape.friction})
+            group["polygon_body"] = shape.polygon_body
+            group["perimeter_points_body"] = shape.perimeter_points_body
+            group["perimeter_normals_body"] = shape.perimeter_normals_body
+            group["reachable"] = shape.reachable.astype(np.uint8)
+            group["cloud_body"] = shape.cloud_body
+            traj = f.create_group(S.TRAJ_GROUP)
+            traj[S.STATE_OFFSETS] = offsets
+            traj[S.STATUS] = np.array([t.status for t in trajectories], dtype=S.STATUS_DTYPE)
+            traj[S.TRAJ_SEED] = np.array([t.seed for t in trajectories], dtype=np.uint64)
+            traj[S.TRAJ_INDEX] = np.array([t.index for t in trajectories], dtype=np.int64)
+            _write_chunked(f, S.STATES, states)
+            _write_chunked(f, S.ACTIONS, actions)
+            _write_chunked(f, S.CLOUDS, clouds_world(shape.cloud_body, states).astype(np.float32))
+            f.flush()
+        with open(tmp_name, "rb") as handle:
+            os.fsync(handle.fileno())
+        os.replace(tmp_name, path)
+    finally:
+        if os.path.exists(tmp_name):
+            os.unlink(tmp_name)
+    return path
+
+
+def _concatenate(trajectories: Sequence[TrajectoryRecord]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    lengths = []
+    for t in trajectories:
+        states, actions = np.asarray(t.states), np.asarray(t.actions)
+        if states.ndim != 2 or states.shape[1] != 3 or len(states) < 1:
+            raise DatasetError(f"trajectory {t.index}: states must be (T+1, 3), got {states.shape}.")
+        if actions.shape != (len(states) - 1, 3):
+            raise DatasetError(f"trajectory {t.index}: actions must be ({len(states) - 1}, 3), got {actions.shape}.")
+        lengths.append(len(states))
+    offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+    if not trajectories:
+        return np.zeros((0, 3)), np.zeros((0, 3)), offsets
+    states = np.concatenate([np.asarray(t.states, dtype=np.float64) for t in trajectories])
+    actions = np.concatenate([np.asarray(t.actions, dtype=np.float64).reshape(-1, 3) for t in trajectories])
+    if not (np.isfinite(states).all() and np.isfinite(actions).all()):
+        raise DatasetError("refusing to write NaN or infinite states/actions; the simulator misbehaved.")
+    return states, actions, offsets
+
+
+def _write_chunked(f: h5py.File, name: str, data: np.ndarray) -> None:
+    rows = max(1, min(len(data), max(1, 2**18 // max(1, data[0].nbytes if len(data) else 1))))
+    f.create_dataset(
+        name, data=data, chunks=(rows, *data.shape[1:]) if len(data) else None,
+        compression=S.COMPRESSION if len(data) else None,
+        compression_opts=S.COMPRESSION_LEVEL if len(data) else None, shuffle=bool(len(data)),
+    )
+
+
+# ---------------------------------------------------------------------- reading
+def load(path: str | Path, *, validate: bool = True) -> Dataset:
+    """Open a dataset file.
+
+    Args:
+        path: a ``.h5`` file written by :func:`write_dataset`.
+        validate: run the full validation (shapes, dtypes, finiteness, bounds, clouds vs states).
+
+    Raises:
+        DatasetError: the file is missing, not a pushdata file, truncated, corrupt or invalid.
+        SchemaVersionError: the file's schema major version is newer than this reader's.
+    """
+    return Dataset(path, validate=validate)
+
+
+class Dataset:
+    """An opened dataset: metadata and small arrays in memory, point clouds read on demand.
+
+    Attributes:
+        path, schema_version, created, package_version, seed, command, shape (a rebuilt :class:`Shape`),
+        sim_config and collect_config (dicts), state_offsets ``(n_traj+1,)``, status ``(n_traj,)`` str,
+        trajectory_seed, trajectory_index ``(n_traj,)``, states ``(n_states, 3)``, actions ``(n_transitions, 3)``.
+    """
+
+    def __init__(self, path: str | Path, *, validate: bool = True) -> None:
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise DatasetError(f"dataset {str(self.path)!r} does not exist; build one with `pushctl dataset build`.")
+        try:
+            with h5py.File(self.path, "r") as f:
+                self._read(f)
+        except PushctlError:
+            raise
+        except (OSError, KeyError, ValueError, TypeError, json.JSONDecodeError) as exc:
+            raise DatasetError(
+                f"{str(self.path)!r} is truncated, corrupt or not a pushdata file ({type(exc).__name__}: {exc}); "
+                "rebuild it with `pushctl dataset build`."
+            ) from exc
+        if validate:
+            from pushdata.validate import validation_problems
+
+            problems = validation_problems(self)
+            if problems:
+                listed = "; ".join(problems[:3]) + (f"; and {len(problems) - 3} more" if len(problems) > 3 else "")
+                raise DatasetError(f"{str(self.path)!r} failed validation: {listed}. "
+                                   "Run `pushctl dataset validate` for the full list.")
+
+    def _read(self, f: h5py.File) -> None:
+        attrs = dict(f.attrs)
+        fmt = _text(attrs.get("format", ""))
+        if fmt != S.FORMAT_NAME:
+            raise DatasetError(f"{str(self.path)!r} is not a pushdata file (format attribute {fmt!r}).")
+        version = _text(attrs.get("schema_version", ""))
+        try:
+            major, minor, _ = S.parse_version(version)
+        except ValueError as exc:
+            raise DatasetError(f"{str(self.path)!r}: bad schema_version attribute {version!r}.") from exc
+        own_major, own_minor, _ = S.parse_version(S.SCHEMA_VERSION)
+        if major > own_major or (major == own_major and minor > own_minor):
+            raise SchemaVersionError(
+                f"{str(self.path)!r} uses schema {version}, newer than this pushctl reads ({S.SCHEMA_VERSION}); "
+                "upgrade pushctl (pip install -U pushctl)."
+            )
+        if major < own_major:
+            raise SchemaVersionError(
+                f"{str(self.path)!r} uses the old schema {version}; convert it with "
+                f"`pushctl dataset upgrade {self.path}` (writes a new file, keeps the old one)."
+            )
+        self.schema_version = version
+        self.attrs = {k: _text(v) if isinstance(v, (bytes, str)) else v for k, v in attrs.items()}
+        self.created = _text(attrs["created"])
+        self.package_version = _text(attrs["package_version"])
+        self.seed = int(attrs["seed"])
+        self.command = _text(attrs.get("command", ""))
+        self.sim_config = json.loads(_text(attrs["sim_config"]))
+        self.collect_config = json.loads(_text(attrs["collect_config"]))
+        self.shape = Shape.from_dict(json.loads(_text(attrs["shape"])))
+        self.stored_shape_tables = {name: f[S.SHAPE_GROUP][name][()] for name in S.SHAPE_DATASETS}
+        traj = f[S.TRAJ_GROUP]
+        self.state_offsets = traj[S.STATE_OFFSETS][()]
+        self.status = np.array([_text(s) for s in traj[S.STATUS][()]], dtype=object)
+        self.trajectory_seed = traj[S.TRAJ_SEED][()]
+        self.trajectory_index = traj[S.TRAJ_INDEX][()]
+        self.states = f[S.STATES][()]
+        self.actions = f[S.ACTIONS][()]
+        self.cloud_shape = f[S.CLOUDS].shape
+        self.cloud_dtype = f[S.CLOUDS].dtype
+        self.declared_counts = (int(attrs["n_trajectories"]), int(attrs["n_transitions"]))
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n_trajectories(self) -> int:
+        """Number of trajectories, failed ones included."""
+        return len(self.state_offsets) - 1
+
+    @property
+    def n_transitions(self) -> int:
+        """Number of stored (valid) transitions."""
+        return len(self.actions)
+
+    @property
+    def n_failed(self) -> int:
+        """Trajectories that a simulator failure ended early."""
+        return int((self.status != S.STATUS_OK).sum())
+
+    @cached_property
+    def sha256(self) -> str:
+        """SHA-256 (hex) of the file's bytes."""
+        digest = hashlib.sha256()
+        with open(self.path, "rb") as handle:
+            for block in iter(lambda: handle.read(1 << 20), b""):
+                digest.update(block)
+        return digest.hexdigest()
+
+    # ------------------------------------------------------------------ indices
+    @cached_property
+    def _transition_index(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """State index, trajectory number and step of every transition (all ``(n_transitions,)``)."""
+        lengths = np.diff(self.state_offsets) - 1
+        trajectory = np.repeat(np.arange(self.n_trajectories), lengths)
+        start = np.repeat(self.state_offsets[:-1], lengths)
+        step = np.arange(len(trajectory)) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+        return start + step, trajectory, step
+
+    def transitions(self, *, clouds: bool = False) -> Transitions:
+        """All transitions as flat arrays; ``trajectory`` holds each row's trajectory index in the build."""
+        state_index, trajectory, step = self._transition_index
+        cloud = next_cloud = None
+        if clouds:
+            all_clouds = self.read_clouds()
+            cloud, next_cloud = all_clouds[state_index], all_clouds[state_index + 1]
+        return Transitions(
+            state=self.states[state_index],
+            action=self.actions,
+            next_state=self.states[state_index + 1],
+            trajectory=self.trajectory_index[trajectory].astype(np.int64),
+            step=step.astype(np.int64),
+            cloud=cloud,
+            next_cloud=next_cloud,
+        )
+
+    def read_clouds(self) -> np.ndarray:
+        """The stored world-frame clouds of every state, ``(n_states, N, 2)`` float32."""
+        try:
+            with h5py.File(self.path, "r") as f:
+                return f[S.CLOUDS][()]
+        except (OSError, KeyError, ValueError) as exc:
+            raise DatasetError(f"{str(self.path)!r}: cannot read /clouds ({exc}); the file is damaged.") from exc
+
+    def trajectory(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """States ``(T+1, 3)`` and actions ``(T, 3)`` of the ``k``-th trajectory in the file."""
+        if not 0 <= k < self.n_trajectories:
+            raise DatasetError(f"trajectory {k} out of range [0, {self.n_trajectories}).")
+        lo, hi = int(self.state_offsets[k]), int(self.state_offsets[k + 1])
+        return self.states[lo:hi], self.actions[lo - k : hi - k - 1]
+
+    def push_points_world(self) -> np.ndarray:
+        """World-frame perimeter point ``p^W`` of every transition's action, ``(n_transitions, 2)`` m."""
+        state = self.transitions().state
+        points_body = self.shape.perimeter_points_body[self.actions[:, 0].astype(np.int64)]
+        cos, sin = np.cos(state[:, 2]), np.sin(state[:, 2])
+        x = points_body[:, 0] * cos - points_body[:, 1] * sin + state[:, 0]
+        y = points_body[:, 0] * sin + points_body[:, 1] * cos + state[:, 1]
+        return np.stack([x, y], axis=1)
+
+    # ------------------------------------------------------------------ views
+    def to_pandas(self, *, clouds: bool = False) -> Any:
+        """One row per transition, columns named after the paper's symbols.
+
+        Columns: ``trajectory, step, x, y, theta, p, phi, l, next_x, next_y, next_theta, p_x_W, p_y_W``
+        (world frame, m and rad; ``p`` int). With ``clouds=True`` also ``cloud`` and ``next_cloud`` holding
+        ``(N, 2)`` arrays.
+        """
+        import pandas as pd
+
+        t = self.transitions(clouds=clouds)
+        push = self.push_points_world()
+        frame = pd.DataFrame({
+            "trajectory": t.trajectory, "step": t.step,
+            "x": t.state[:, 0], "y": t.state[:, 1], "theta": t.state[:, 2],
+            "p": t.action[:, 0].astype(np.int64), "phi": t.action[:, 1], "l": t.action[:, 2],
+            "next_x": t.next_state[:, 0], "next_y": t.next_state[:, 1], "next_theta": t.next_state[:, 2],
+            "p_x_W": push[:, 0], "p_y_W": push[:, 1],
+        })
+        if t.cloud is not None and t.next_cloud is not None:
+            frame["cloud"] = list(t.cloud)
+            frame["next_cloud"] = list(t.next_cloud)
+        return frame
+
+    def summary(self) -> dict[str, Any]:
+        """A readable summary (what ``pushctl dataset info`` prints)."""
+        moved = self.transitions()
+        displacement = np.linalg.norm(moved.next_state[:, :2] - moved.state[:, :2], axis=1)
+        failures: dict[str, int] = {}
+        for s in self.status:
+            if s != S.STATUS_OK:
+                failures[s] = failures.get(s, 0) + 1
+        return {
+            "path": str(self.path),
+            "schema_version": self.schema_version,
+            "created": self.created,
+            "package_version": self.package_version,
+            "shape": self.shape.name,
+            "n_perimeter": self.shape.n_perimeter,
+            "reachable_points": int(self.shape.reachable.sum()),
+            "n_cloud": self.shape.n_cloud,
+            "trajectories": self.n_trajectories,
+            "transitions": self.n_transitions,
+            "failed_trajectories": failures,
+            "seed": self.seed,
+            "command": self.command,
+            "mean_displacement_m": float(displacement.mean()) if len(displacement) else 0.0,
+            "mean_rotation_rad": float(np.abs(_wrapped(moved.next_state[:, 2] - moved.state[:, 2])).mean())
+            if len(displacement) else 0.0,
+            "file_size_bytes": self.path.stat().st_size,
+        }
+
+    def __repr__(self) -> str:
+        return (f"Dataset({str(self.path)!r}, shape={self.shape.name!r}, trajectories={self.n_trajectories}, "
+                f"transitions={self.n_transitions}, schema={self.schema_version})")
+
+
+def _wrapped(angle: np.ndarray) -> np.ndarray:
+    return np.pi - np.mod(np.pi - angle, 2 * np.pi)
+
+
+def _text(value: Any) -> str:
+    return value.decode() if isinstance(value, bytes) else str(value)
+

@@ -1,0 +1,137 @@
+"""Validation of an opened dataset: shapes, dtypes, finiteness, bounds and internal consistency.
+
+:func:`validation_problems` lists every problem it finds as a readable sentence; an empty list means the
+file is valid. ``pushctl dataset validate FILE`` prints the list.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from pushdata import schema as S
+from pushdata.errors import DatasetError
+
+if TYPE_CHECKING:
+    from pushdata.io import Dataset
+
+__all__ = ["validation_problems", "validate_file", "CLOUD_TOLERANCE_M"]
+
+CLOUD_TOLERANCE_M = 1e-4
+"""Largest allowed distance (m) between a stored cloud point and the body cloud moved by the stored state."""
+
+
+def validate_file(path: str) -> list[str]:
+    """Open ``path`` without validating, then return :func:`validation_problems` (raises if unreadable)."""
+    from pushdata.io import load
+
+    return validation_problems(load(path, validate=False))
+
+
+def validation_problems(ds: Dataset) -> list[str]:
+    """Every problem found in ``ds`` (empty when valid)."""
+    problems: list[str] = []
+    problems += _structure_problems(ds)
+    if problems:  # indices are meaningless when the structure is broken
+        return problems
+    problems += _shape_problems(ds)
+    problems += _value_problems(ds)
+    if not problems:
+        problems += _cloud_problems(ds)
+    return problems
+
+
+def _structure_problems(ds: Dataset) -> list[str]:
+    out: list[str] = []
+    offsets, states, actions = ds.state_offsets, ds.states, ds.actions
+    if states.dtype != np.float64 or states.ndim != 2 or states.shape[1:] != (3,):
+        out.append(f"/states must be (n, 3) float64, got {states.shape} {states.dtype}")
+    if actions.dtype != np.float64 or actions.ndim != 2 or actions.shape[1:] != (3,):
+        out.append(f"/actions must be (n, 3) float64, got {actions.shape} {actions.dtype}")
+    if offsets.ndim != 1 or len(offsets) < 1 or offsets[0] != 0:
+        out.append("/trajectories/state_offsets must start at 0")
+    elif (np.diff(offsets) < 1).any():
+        out.append("/trajectories/state_offsets must increase by at least 1 per trajectory")
+    elif offsets[-1] != len(states):
+        out.append(f"/trajectories/state_offsets ends at {offsets[-1]} but there are {len(states)} states")
+    n_traj = len(offsets) - 1
+    if len(actions) != len(states) - n_traj:
+        out.append(f"{len(actions)} actions for {len(states)} states in {n_traj} trajectories "
+                   f"(expected {len(states) - n_traj})")
+    for name, arr in (("status", ds.status), ("seed", ds.trajectory_seed), ("index", ds.trajectory_index)):
+        if len(arr) != n_traj:
+            out.append(f"/trajectories/{name} has {len(arr)} entries for {n_traj} trajectories")
+    if ds.declared_counts != (n_traj, len(actions)):
+        out.append(f"root attributes declare {ds.declared_counts[0]} trajectories and {ds.declared_counts[1]} "
+                   f"transitions, the data holds {n_traj} and {len(actions)}")
+    expected_cloud = (len(states), ds.shape.n_cloud, 2)
+    if tuple(ds.cloud_shape) != expected_cloud or ds.cloud_dtype != np.float32:
+        out.append(f"/clouds must be {expected_cloud} float32, got {tuple(ds.cloud_shape)} {ds.cloud_dtype}")
+    return out
+
+
+def _shape_problems(ds: Dataset) -> list[str]:
+    out = []
+    rebuilt = {
+        "polygon_body": ds.shape.polygon_body,
+        "perimeter_points_body": ds.shape.perimeter_points_body,
+        "perimeter_normals_body": ds.shape.perimeter_normals_body,
+        "reachable": ds.shape.reachable.astype(np.uint8),
+        "cloud_body": ds.shape.cloud_body,
+    }
+    for name, expected in rebuilt.items():
+        stored = ds.stored_shape_tables[name]
+        if stored.shape != expected.shape or not np.allclose(stored, expected, atol=1e-9):
+            out.append(f"/shape/{name} does not match the shape described in the 'shape' attribute "
+                       "(was the file edited by hand?)")
+    return out
+
+
+def _value_problems(ds: Dataset) -> list[str]:
+    out = []
+    states, actions = ds.states, ds.actions
+    if not np.isfinite(states).all():
+        out.append(f"/states holds {int((~np.isfinite(states)).sum())} NaN or infinite values")
+    if not np.isfinite(actions).all():
+        out.append(f"/actions holds {int((~np.isfinite(actions)).sum())} NaN or infinite values")
+        return out
+    theta = states[:, 2]
+    if ((theta <= -np.pi - 1e-9) | (theta > np.pi + 1e-9)).any():
+        out.append("/states theta must be wrapped to (-pi, pi]")
+    p, phi, length = actions[:, 0], actions[:, 1], actions[:, 2]
+    n_p = ds.shape.n_perimeter
+    if (p != np.round(p)).any():
+        out.append("/actions p must be integer-valued")
+    elif ((p < 0) | (p >= n_p)).any():
+        out.append(f"/actions p must lie in [0, {n_p - 1}], found {p.min():.0f}..{p.max():.0f}")
+    elif not ds.shape.reachable[p.astype(np.int64)].all():
+        out.append("/actions use perimeter points marked unreachable")
+    bounds = ds.sim_config.get("bounds", {})
+    max_phi = float(bounds.get("max_phi", np.pi / 2))
+    max_l = float(bounds.get("max_push_length", 0.1))
+    min_l = float(bounds.get("min_push_length", 0.0))
+    if (np.abs(phi) > max_phi + 1e-9).any():
+        out.append(f"/actions phi must lie within +-{max_phi:.4f} rad, found up to {np.abs(phi).max():.4f}")
+    if ((length < min_l - 1e-9) | (length > max_l + 1e-9)).any():
+        out.append(f"/actions l must lie in [{min_l}, {max_l}] m, found {length.min():.4f}..{length.max():.4f}")
+    bad_status = sorted(set(ds.status) - set(S.STATUS_VALUES))
+    if bad_status:
+        out.append(f"/trajectories/status holds unknown values {bad_status}; allowed: {list(S.STATUS_VALUES)}")
+    return out
+
+
+def _cloud_problems(ds: Dataset) -> list[str]:
+    from pushdata.io import clouds_world
+
+    try:
+        stored = ds.read_clouds()
+    except DatasetError as exc:
+        return [str(exc)]
+    if not np.isfinite(stored).all():
+        return ["/clouds holds NaN or infinite values"]
+    expected = clouds_world(ds.shape.cloud_body, ds.states)
+    error = float(np.abs(stored - expected).max()) if len(stored) else 0.0
+    if error > CLOUD_TOLERANCE_M:
+        return [f"/clouds disagree with /states by up to {error:.3g} m (tolerance {CLOUD_TOLERANCE_M} m)"]
+    return []
