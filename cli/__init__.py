@@ -1,1 +1,1 @@
-"""Placeholder package; filled by its issue."""
+"""The ``pushctl`` command line (import name ``pushctl``; source folder ``cli/``)."""

@@ -66,6 +66,7 @@ class MissingDependencyError(PushctlError):
 def unknown_name_message(kind: str, name: str, choices: Iterable[str]) -> str:
     """Return ``"unknown <kind> 'name'; did you mean ...? Choices: ..."`` for registry look-ups."""
     choices = sorted(choices)
-    close = difflib.get_close_matches(name, choices, n=3, cutoff=0.5)
+    lowered = {c.lower(): c for c in choices}
+    close = [lowered[c] for c in difflib.get_close_matches(name.lower(), list(lowered), n=3, cutoff=0.5)]
     hint = f" Did you mean {', '.join(repr(c) for c in close)}?" if close else ""
     return f"unknown {kind} {name!r}.{hint} Choices: {', '.join(choices) or '(none)'}."

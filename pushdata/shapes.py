@@ -206,7 +206,10 @@ def _clean_polygon(name: str, vertices: Any) -> np.ndarray:
             f"shape {name!r}: size {extent[0]:.3g} x {extent[1]:.3g} m is outside "
             f"[{MIN_EXTENT_M}, {MAX_EXTENT_M}] m per side; vertices are in metres (divide millimetres by 1000)."
         )
-    poly = orient_clockwise(poly - polygon_centroid(poly))
+    centroid = polygon_centroid(poly)
+    if np.abs(centroid).max() > 1e-12:  # leave already-centred polygons bit-identical (file round trips)
+        poly = poly - centroid
+    poly = orient_clockwise(poly)
     start = int(np.lexsort((poly[:, 0], -poly[:, 1]))[0])  # top-most, then left-most vertex
     return np.roll(poly, -start, axis=0).copy()
 
@@ -360,7 +363,6 @@ def shape_from_mesh(path: str | Path, scale: float = 1.0, **options: Any) -> Sha
         **options: :class:`Shape` overrides; ``thickness`` defaults to the mesh's z extent.
     """
     import trimesh
-    from trimesh.path.polygons import projected
 
     path = Path(path)
     if not path.is_file():
@@ -372,8 +374,8 @@ def shape_from_mesh(path: str | Path, scale: float = 1.0, **options: Any) -> Sha
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise ShapeError(f"mesh file {str(path)!r} holds no triangles.")
     mesh.apply_scale(scale)
-    footprint = projected(mesh, normal=[0, 0, 1], ignore_sign=True)
-    if footprint is None or footprint.is_empty:
+    footprint = _mesh_footprint(mesh)
+    if footprint.is_empty:
         raise ShapeError(f"mesh file {str(path)!r} has an empty footprint on the z = 0 plane.")
     if footprint.geom_type == "MultiPolygon":
         raise ShapeError(f"mesh file {str(path)!r}: the footprint has {len(footprint.geoms)} separate parts; "
@@ -381,8 +383,16 @@ def shape_from_mesh(path: str | Path, scale: float = 1.0, **options: Any) -> Sha
     if len(footprint.interiors) > 0:
         raise ShapeError(f"mesh file {str(path)!r}: the footprint has {len(footprint.interiors)} hole(s); "
                          "shapes with holes are not supported.")
-    footprint = footprint.simplify(1e-4)
+    footprint = footprint.simplify(1e-5)
     vertices = np.asarray(footprint.exterior.coords)[:-1]
     options.setdefault("thickness", float(np.clip(mesh.extents[2], 0.005, 0.3)))
     return Shape(options.pop("name", path.stem), vertices, **options)
 
+
+
+def _mesh_footprint(mesh: Any) -> Any:
+    """Union of the xy projections of every non-vertical triangle (the silhouette seen from above)."""
+    triangles = mesh.vertices[mesh.faces][:, :, :2]
+    flat_enough = np.abs(mesh.face_normals[:, 2]) > 1e-6
+    pieces = shapely.polygons(triangles[flat_enough])
+    return shapely.union_all(pieces, grid_size=1e-7).buffer(0)

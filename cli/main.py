@@ -1,0 +1,45 @@
+"""The ``pushctl`` entry point: one Typer app with a sub-command per package.
+
+Examples::
+
+    pushctl shape show U --out U.png
+    pushctl dataset build --shape U
+    pushctl zoo train --model deep --dataset datasets/U.h5
+    pushctl control run --task forward --shape U
+"""
+
+from __future__ import annotations
+
+import typer
+
+from pushctl import dataset_cmd, shape_cmd
+
+app = typer.Typer(
+    name="pushctl",
+    help="Learn the pushing dynamics of 2D rigid bodies in PyBullet and push them with MPPI.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+app.add_typer(shape_cmd.app, name="shape")
+app.add_typer(dataset_cmd.app, name="dataset")
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True),
+) -> None:
+    if version:
+        from pushdata import __version__
+
+        typer.echo(f"pushctl {__version__}")
+        raise typer.Exit()
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()
+
+
+if __name__ == "__main__":
+    main()

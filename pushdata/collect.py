@@ -1,0 +1,199 @@
+"""Seeded collection of random pushing trajectories, on one or several local worker processes.
+
+Trajectory ``i`` of a build with seed ``s`` draws everything (start pose and actions) from a generator
+seeded by ``SeedSequence([s, i])``, and every trajectory starts from a fully reset simulator, so the data
+does not depend on how trajectories are split across workers.
+
+Actions are sampled uniformly: ``p`` over the reachable perimeter points, ``phi`` over
+``[-max_phi, max_phi]`` and ``l`` over ``[min_push_length, max_push_length]``. An action whose nominal
+outcome (the object's centre moved by ``l`` along the push direction) would leave the start-pose region
+of the workspace is redrawn (up to ``max_redraws`` times), which keeps most trajectories on the table
+without biasing the action distribution near the workspace centre.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pushdata.errors import ConfigError, SimulationError
+from pushdata.io import TrajectoryRecord, write_dataset
+from pushdata.schema import STATUS_OK
+from pushdata.shapes import Shape
+
+__all__ = ["CollectConfig", "trajectory_seed", "sample_action", "collect_trajectory", "collect", "build_dataset"]
+
+
+@dataclass(frozen=True)
+class CollectConfig:
+    """How many random trajectories to collect, and how.
+
+    Attributes:
+        trajectories: number of trajectories (the paper: 200 per shape).
+        steps: pushes per trajectory (the paper: 10).
+        seed: the build's seed; trajectory ``i`` uses ``SeedSequence([seed, i])``.
+        workers: local worker processes (one PyBullet client each). Does not change the data.
+        max_redraws: redraws of an action whose nominal outcome leaves the start region.
+    """
+
+    trajectories: int = 200
+    steps: int = 10
+    seed: int = 0
+    workers: int = 1
+    max_redraws: int = 20
+
+    def __post_init__(self) -> None:
+        for name, low in (("trajectories", 1), ("steps", 1), ("workers", 1), ("max_redraws", 0)):
+            value = getattr(self, name)
+            if not isinstance(value, (int, np.integer)) or value < low:
+                raise ConfigError(f"{name} must be an integer >= {low}, got {value!r}.")
+        if not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise ConfigError(f"seed must be a non-negative integer, got {self.seed!r}.")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict (stored in the dataset as ``collect_config``)."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> CollectConfig:
+        """Inverse of :meth:`to_dict`."""
+        return cls(**data)
+
+
+def trajectory_seed(seed: int, index: int) -> int:
+    """The 63-bit seed of trajectory ``index`` in a build with ``seed`` (stored in the dataset)."""
+    return int(np.random.SeedSequence([int(seed), int(index)]).generate_state(2, np.uint32).view(np.uint64)[0]
+               >> np.uint64(1))
+
+
+def sample_action(shape: Shape, state: np.ndarray, sim_config: Any, rng: np.random.Generator,
+                  max_redraws: int = 20) -> np.ndarray:
+    """Draw a random action ``[p, phi, l]`` for ``state`` (world frame), see the module docstring."""
+    from pushdata.actions import push_path_world
+
+    bounds = sim_config.bounds
+    low, high = np.asarray(sim_config.start_region_low, float), np.asarray(sim_config.start_region_high, float)
+    reachable = shape.reachable_indices
+    action = np.zeros(3)
+    for _ in range(max_redraws + 1):
+        action = np.array([
+            float(rng.choice(reachable)),
+            rng.uniform(-bounds.max_phi, bounds.max_phi),
+            rng.uniform(bounds.min_push_length, bounds.max_push_length),
+        ])
+        _, _, direction_world = push_path_world(shape, state, action)
+        nominal = state[:2] + action[2] * direction_world
+        if (nominal >= low).all() and (nominal <= high).all():
+            break
+    return action
+
+
+def collect_trajectory(sim: Any, index: int, config: CollectConfig) -> TrajectoryRecord:
+    """Run trajectory ``index`` of a build on ``sim`` (a :class:`pushdata.sim.PushSim`).
+
+    A simulator failure ends the trajectory: the states and actions before it are kept and the failure
+    reason becomes the trajectory's status.
+    """
+    seed = trajectory_seed(config.seed, index)
+    rng = np.random.default_rng(seed)
+    state, _ = sim.reset(seed=seed)
+    states, actions, status = [np.asarray(state, float)], [], STATUS_OK
+    for _ in range(config.steps):
+        action = sample_action(sim.shape, states[-1], sim.config, rng, config.max_redraws)
+        try:
+            result = sim.push(action)
+        except SimulationError as failure:
+            status = failure.reason
+            break
+        states.append(np.asarray(result.state_after, float))
+        actions.append(action)
+    return TrajectoryRecord(
+        states=np.array(states), actions=np.array(actions).reshape(-1, 3), status=status, seed=seed, index=index
+    )
+
+
+# ---------------------------------------------------------------------- workers
+_WORKER_SIM: Any = None
+
+
+def _init_worker(shape_dict: dict[str, Any], sim_config_dict: dict[str, Any]) -> None:
+    global _WORKER_SIM
+    from pushdata.config import SimConfig
+    from pushdata.sim import PushSim
+
+    _WORKER_SIM = PushSim(Shape.from_dict(shape_dict), SimConfig.from_dict(sim_config_dict))
+
+
+def _worker_collect(job: tuple[int, dict[str, Any]]) -> TrajectoryRecord:
+    index, config_dict = job
+    return collect_trajectory(_WORKER_SIM, index, CollectConfig.from_dict(config_dict))
+
+
+def collect(
+    shape: Shape,
+    config: CollectConfig,
+    sim_config: Any = None,
+    *,
+    indices: list[int] | None = None,
+    progress: Callable[[TrajectoryRecord], None] | None = None,
+) -> Iterator[TrajectoryRecord]:
+    """Yield the trajectories ``indices`` (default: all of the build) in order.
+
+    Args:
+        shape: the shape to push.
+        config: the build's settings; ``config.workers`` processes run in parallel.
+        sim_config: a :class:`pushdata.config.SimConfig` (default settings when None).
+        indices: which trajectories of the build to collect (for resuming and sharding).
+        progress: called with each finished trajectory.
+    """
+    from pushdata.config import SimConfig
+
+    sim_config = sim_config or SimConfig()
+    indices = list(range(config.trajectories)) if indices is None else list(indices)
+    if config.workers == 1 or len(indices) <= 1:
+        from pushdata.sim import PushSim
+
+        with PushSim(shape, sim_config) as sim:
+            for index in indices:
+                record = collect_trajectory(sim, index, config)
+                if progress:
+                    progress(record)
+                yield record
+        return
+    context = mp.get_context("spawn")  # fresh interpreters: no PyBullet or torch state inherited
+    jobs = [(index, config.to_dict()) for index in indices]
+    with context.Pool(min(config.workers, len(indices)), initializer=_init_worker,
+                      initargs=(shape.to_dict(), sim_config.to_dict())) as pool:
+        for record in pool.imap(_worker_collect, jobs, chunksize=1):
+            if progress:
+                progress(record)
+            yield record
+
+
+def build_dataset(
+    shape: Shape,
+    out: str | Path,
+    config: CollectConfig,
+    sim_config: Any = None,
+    *,
+    progress: Callable[[TrajectoryRecord], None] | None = None,
+    command: str = "",
+    overwrite: bool = False,
+) -> Path:
+    """Collect a whole build and write it as one dataset file (atomically). Returns the path."""
+    from pushdata.config import SimConfig
+
+    out = Path(out)
+    if out.exists() and not overwrite:  # fail before minutes of collection, not after
+        from pushdata.errors import DatasetError
+
+        raise DatasetError(f"{str(out)!r} already exists; choose another --out or pass --overwrite.")
+    sim_config = sim_config or SimConfig()
+    records = list(collect(shape, config, sim_config, progress=progress))
+    return write_dataset(out, shape, records, seed=config.seed, sim_config=sim_config.to_dict(),
+                         collect_config=config.to_dict(), command=command, overwrite=overwrite)
