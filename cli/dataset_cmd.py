@@ -7,6 +7,8 @@ Examples::
     pushctl dataset info datasets/U.h5
     pushctl dataset validate datasets/U.h5
     pushctl dataset upgrade old.h5 --out new.h5
+    pushctl dataset build --shape U --shape L --trajectories 5000 --shard-size 500 --backend ray --out data/
+    pushctl dataset merge data/U --out U_all.h5
 """
 
 from __future__ import annotations
@@ -18,13 +20,12 @@ import sys
 from pathlib import Path
 
 import typer
-
 from pushctl._errors import user_errors
 from pushctl._progress import progress_bar
-from pushdata.collect import CollectConfig, build_dataset
+
+from pushdata.collect import CollectConfig
 from pushdata.io import load
 from pushdata.shapes import get_shape
-from pushdata.validate import validation_problems
 
 app = typer.Typer(help="Build, inspect and validate pushing datasets.", no_args_is_help=True)
 
@@ -32,33 +33,63 @@ app = typer.Typer(help="Build, inspect and validate pushing datasets.", no_args_
 @app.command("build")
 @user_errors
 def build_command(
-    shape: str = typer.Option(..., "--shape", "-s", help="Built-in name (U, L, M), a .json or a mesh file."),
-    trajectories: int = typer.Option(200, help="Number of trajectories (the paper: 200)."),
+    shape: list[str] = typer.Option(..., "--shape", "-s", help="Built-in name (U, L, M), a .json or mesh file, "
+                                    "or a folder of them; repeat for several shapes."),
+    trajectories: int = typer.Option(200, help="Number of trajectories per shape (the paper: 200)."),
     steps: int = typer.Option(10, help="Pushes per trajectory (the paper: 10)."),
-    seed: int = typer.Option(0, help="Seed; the same seed gives the same data for any --workers."),
-    workers: int = typer.Option(min(2, os.cpu_count() or 1), help="Local worker processes."),
-    out: Path = typer.Option(None, "--out", "-o", help="Output file (default: datasets/<shape>.h5)."),
+    seed: int = typer.Option(0, help="Seed; the same seed gives the same data for any backend and --workers."),
+    workers: int = typer.Option(min(2, os.cpu_count() or 1), help="Worker processes (or Ray actors)."),
+    out: Path = typer.Option(None, "--out", "-o", help="Output .h5 file, or a folder for shards / several "
+                             "shapes (default: datasets/<shape>.h5)."),
+    shard_size: int = typer.Option(None, help="Trajectories per shard; with a folder --out, the shards stay."),
+    backend: str = typer.Option("local", help="'local' (multiprocessing) or 'ray'."),
+    address: str = typer.Option(None, help="Ray cluster address (default: start a local Ray)."),
     overwrite: bool = typer.Option(False, help="Replace an existing output file."),
 ) -> None:
-    """Collect random pushes of SHAPE in PyBullet with the Panda and write one HDF5 dataset."""
+    """Collect random pushes in PyBullet with the Panda and write HDF5 datasets.
+
+    Interrupted builds resume: run the same command again and only the missing shards are collected.
+    """
     from pushdata.config import SimConfig
+    from pushdata.shards import build_dataset
 
-    resolved = get_shape(shape)
+    shapes = [get_shape(spec) for spec in _expand_shape_specs(shape)]
     config = CollectConfig(trajectories=trajectories, steps=steps, seed=seed, workers=workers)
-    target = out or Path("datasets") / f"{resolved.name}.h5"
     command = "pushctl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else ""
-    failed = 0
-    with progress_bar(f"pushing {resolved.name}", trajectories) as advance:
-        def on_trajectory(record: object) -> None:
-            nonlocal failed
-            failed += getattr(record, "status", "ok") != "ok"
-            advance(info=f"failed {failed}")
+    for resolved in shapes:
+        target = _target(out, resolved.name, several=len(shapes) > 1, sharded=shard_size is not None)
+        failed = 0
+        with progress_bar(f"pushing {resolved.name}", trajectories) as advance:
+            def on_trajectory(record: object) -> None:
+                nonlocal failed
+                failed += getattr(record, "status", "ok") != "ok"
+                advance(info=f"failed {failed}")
 
-        path = build_dataset(resolved, target, config, SimConfig(), progress=on_trajectory,
-                             command=command, overwrite=overwrite)
-    ds = load(path)
-    typer.echo(f"wrote {path}: {ds.n_trajectories} trajectories, {ds.n_transitions} transitions, "
-               f"{ds.n_failed} ended early by a simulator failure")
+            path = build_dataset(resolved, target, config, SimConfig(), shard_size=shard_size, backend=backend,
+                                 address=address, progress=on_trajectory, command=command, overwrite=overwrite)
+        ds = load(path, validate=False)
+        typer.echo(f"wrote {path}: {ds.n_trajectories} trajectories, {ds.n_transitions} transitions, "
+                   f"{ds.n_failed} ended early by a simulator failure")
+
+
+def _expand_shape_specs(specs: list[str]) -> list[str]:
+    """A folder stands for every .json and mesh file inside it."""
+    expanded = []
+    for spec in specs:
+        path = Path(spec)
+        if path.is_dir():
+            expanded += sorted(str(p) for p in path.iterdir() if p.suffix.lower() in {".json", ".stl", ".obj", ".ply"})
+        else:
+            expanded.append(spec)
+    return expanded
+
+
+def _target(out: Path | None, shape_name: str, *, several: bool, sharded: bool) -> Path:
+    if out is None:
+        return Path("datasets") / (shape_name if sharded else f"{shape_name}.h5")
+    if several or (out.suffix != ".h5" and not sharded):
+        return out / (shape_name if sharded else f"{shape_name}.h5")
+    return out
 
 
 @app.command("info")
@@ -81,7 +112,7 @@ def info_command(
 def validate_command(path: Path = typer.Argument(..., help="A dataset file.")) -> None:
     """Check a dataset's schema version, shapes, dtypes, finiteness and bounds; exit 1 if invalid."""
     ds = load(path, validate=False)
-    problems = validation_problems(ds)
+    problems = ds.validation_problems()
     if problems:
         for problem in problems:
             typer.echo(f"INVALID: {problem}", err=True)
@@ -102,3 +133,18 @@ def upgrade_command(
 
     new = upgrade_file(path, out, overwrite=overwrite)
     typer.echo(f"wrote {new}")
+
+
+@app.command("merge")
+@user_errors
+def merge_command(
+    inputs: list[Path] = typer.Argument(..., help="Dataset files and/or shard folders of one shape."),
+    out: Path = typer.Option(..., "--out", "-o", help="The merged .h5 file."),
+    overwrite: bool = typer.Option(False, help="Replace an existing output file."),
+) -> None:
+    """Join datasets or shards of the same shape, schema and simulator settings into one file."""
+    from pushdata.shards import merge_datasets
+
+    path = merge_datasets(inputs, out, overwrite=overwrite)
+    ds = load(path)
+    typer.echo(f"wrote {path}: {ds.n_trajectories} trajectories, {ds.n_transitions} transitions")

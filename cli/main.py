@@ -11,7 +11,6 @@ Examples::
 from __future__ import annotations
 
 import typer
-
 from pushctl import dataset_cmd, shape_cmd
 
 app = typer.Typer(

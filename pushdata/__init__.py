@@ -12,6 +12,7 @@ from pushdata.errors import (
     ShapeError,
     SimulationError,
 )
+from pushdata.io import Dataset, load
 from pushdata.shapes import Shape, get_shape, list_shapes
 
 __version__ = "0.1.0"
@@ -19,6 +20,7 @@ __version__ = "0.1.0"
 __all__ = [
     "ActionError",
     "ConfigError",
+    "Dataset",
     "DatasetError",
     "PushctlError",
     "SchemaVersionError",
@@ -27,5 +29,6 @@ __all__ = [
     "SimulationError",
     "get_shape",
     "list_shapes",
+    "load",
     "__version__",
 ]

@@ -13,20 +13,18 @@ without biasing the action distribution near the workspace centre.
 
 from __future__ import annotations
 
-import multiprocessing as mp
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from pushdata.errors import ConfigError, SimulationError
-from pushdata.io import TrajectoryRecord, write_dataset
+from pushdata.io import TrajectoryRecord
 from pushdata.schema import STATUS_OK
 from pushdata.shapes import Shape
 
-__all__ = ["CollectConfig", "trajectory_seed", "sample_action", "collect_trajectory", "collect", "build_dataset"]
+__all__ = ["CollectConfig", "trajectory_seed", "sample_action", "collect_trajectory", "collect"]
 
 
 @dataclass(frozen=True)
@@ -77,7 +75,7 @@ def sample_action(shape: Shape, state: np.ndarray, sim_config: Any, rng: np.rand
     from pushdata.actions import push_path_world
 
     bounds = sim_config.bounds
-    low, high = np.asarray(sim_config.start_region_low, float), np.asarray(sim_config.start_region_high, float)
+    low, high = np.asarray(sim_config.start_low, float), np.asarray(sim_config.start_high, float)
     reachable = shape.reachable_indices
     action = np.zeros(3)
     for _ in range(max_redraws + 1):
@@ -117,83 +115,33 @@ def collect_trajectory(sim: Any, index: int, config: CollectConfig) -> Trajector
     )
 
 
-# ---------------------------------------------------------------------- workers
-_WORKER_SIM: Any = None
-
-
-def _init_worker(shape_dict: dict[str, Any], sim_config_dict: dict[str, Any]) -> None:
-    global _WORKER_SIM
-    from pushdata.config import SimConfig
-    from pushdata.sim import PushSim
-
-    _WORKER_SIM = PushSim(Shape.from_dict(shape_dict), SimConfig.from_dict(sim_config_dict))
-
-
-def _worker_collect(job: tuple[int, dict[str, Any]]) -> TrajectoryRecord:
-    index, config_dict = job
-    return collect_trajectory(_WORKER_SIM, index, CollectConfig.from_dict(config_dict))
-
-
 def collect(
     shape: Shape,
     config: CollectConfig,
     sim_config: Any = None,
     *,
     indices: list[int] | None = None,
+    backend: str = "local",
+    address: str | None = None,
     progress: Callable[[TrajectoryRecord], None] | None = None,
 ) -> Iterator[TrajectoryRecord]:
     """Yield the trajectories ``indices`` (default: all of the build) in order.
 
     Args:
         shape: the shape to push.
-        config: the build's settings; ``config.workers`` processes run in parallel.
+        config: the build's settings; ``config.workers`` processes (or Ray actors) run in parallel.
         sim_config: a :class:`pushdata.config.SimConfig` (default settings when None).
         indices: which trajectories of the build to collect (for resuming and sharding).
+        backend: ``"local"`` or ``"ray"`` (see :mod:`pushdata.backends`).
+        address: Ray cluster address; None starts a local Ray instance.
         progress: called with each finished trajectory.
     """
+    from pushdata.backends import run_trajectories
     from pushdata.config import SimConfig
 
     sim_config = sim_config or SimConfig()
     indices = list(range(config.trajectories)) if indices is None else list(indices)
-    if config.workers == 1 or len(indices) <= 1:
-        from pushdata.sim import PushSim
-
-        with PushSim(shape, sim_config) as sim:
-            for index in indices:
-                record = collect_trajectory(sim, index, config)
-                if progress:
-                    progress(record)
-                yield record
-        return
-    context = mp.get_context("spawn")  # fresh interpreters: no PyBullet or torch state inherited
-    jobs = [(index, config.to_dict()) for index in indices]
-    with context.Pool(min(config.workers, len(indices)), initializer=_init_worker,
-                      initargs=(shape.to_dict(), sim_config.to_dict())) as pool:
-        for record in pool.imap(_worker_collect, jobs, chunksize=1):
-            if progress:
-                progress(record)
-            yield record
-
-
-def build_dataset(
-    shape: Shape,
-    out: str | Path,
-    config: CollectConfig,
-    sim_config: Any = None,
-    *,
-    progress: Callable[[TrajectoryRecord], None] | None = None,
-    command: str = "",
-    overwrite: bool = False,
-) -> Path:
-    """Collect a whole build and write it as one dataset file (atomically). Returns the path."""
-    from pushdata.config import SimConfig
-
-    out = Path(out)
-    if out.exists() and not overwrite:  # fail before minutes of collection, not after
-        from pushdata.errors import DatasetError
-
-        raise DatasetError(f"{str(out)!r} already exists; choose another --out or pass --overwrite.")
-    sim_config = sim_config or SimConfig()
-    records = list(collect(shape, config, sim_config, progress=progress))
-    return write_dataset(out, shape, records, seed=config.seed, sim_config=sim_config.to_dict(),
-                         collect_config=config.to_dict(), command=command, overwrite=overwrite)
+    for record in run_trajectories(shape, config, sim_config, indices, backend=backend, address=address):
+        if progress:
+            progress(record)
+        yield record

@@ -187,13 +187,18 @@ def load(path: str | Path, *, validate: bool = True) -> Dataset:
     """Open a dataset file.
 
     Args:
-        path: a ``.h5`` file written by :func:`write_dataset`.
+        path: a ``.h5`` file written by :func:`write_dataset`, or a folder of shards (or its
+            ``manifest.json``), which opens as a lazy :class:`pushdata.shards.ShardedDataset`.
         validate: run the full validation (shapes, dtypes, finiteness, bounds, clouds vs states).
 
     Raises:
         DatasetError: the file is missing, not a pushdata file, truncated, corrupt or invalid.
         SchemaVersionError: the file's schema major version is newer than this reader's.
     """
+    if Path(path).is_dir() or Path(path).name == "manifest.json":
+        from pushdata.shards import ShardedDataset
+
+        return ShardedDataset(path, validate=validate)  # type: ignore[return-value]
     return Dataset(path, validate=validate)
 
 
@@ -265,11 +270,30 @@ class Dataset:
         self.status = np.array([_text(s) for s in traj[S.STATUS][()]], dtype=object)
         self.trajectory_seed = traj[S.TRAJ_SEED][()]
         self.trajectory_index = traj[S.TRAJ_INDEX][()]
-        self.states = f[S.STATES][()]
-        self.actions = f[S.ACTIONS][()]
+        self.states_shape, self.states_dtype = f[S.STATES].shape, f[S.STATES].dtype
+        self.actions_shape, self.actions_dtype = f[S.ACTIONS].shape, f[S.ACTIONS].dtype
         self.cloud_shape = f[S.CLOUDS].shape
         self.cloud_dtype = f[S.CLOUDS].dtype
         self.declared_counts = (int(attrs["n_trajectories"]), int(attrs["n_transitions"]))
+
+    # ------------------------------------------------------------------ arrays, read on first use
+    @cached_property
+    def states(self) -> np.ndarray:
+        """All states ``(n_states, 3)``: world ``[x, y, theta]`` in m and rad."""
+        return self._read_array(S.STATES)
+
+    @cached_property
+    def actions(self) -> np.ndarray:
+        """All actions ``(n_transitions, 3)``: ``[p, phi, l]``."""
+        return self._read_array(S.ACTIONS)
+
+    def _read_array(self, name: str) -> np.ndarray:
+        try:
+            with h5py.File(self.path, "r") as f:
+                return f[name][()]
+        except (OSError, KeyError, ValueError) as exc:
+            raise DatasetError(f"{str(self.path)!r}: cannot read /{name} ({exc}); the file is damaged, rebuild it "
+                               "with `pushctl dataset build`.") from exc
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -280,7 +304,7 @@ class Dataset:
     @property
     def n_transitions(self) -> int:
         """Number of stored (valid) transitions."""
-        return len(self.actions)
+        return int(self.actions_shape[0])
 
     @property
     def n_failed(self) -> int:
@@ -323,13 +347,16 @@ class Dataset:
             next_cloud=next_cloud,
         )
 
+    def iter_batches(self, batch_size: int = 4096, *, clouds: bool = False, shuffle: bool = False,
+                     seed: int = 0) -> Any:
+        """Yield :class:`Transitions` batches of ``batch_size`` rows (seeded shuffle when asked)."""
+        from pushdata.shards import _batches
+
+        return _batches(self, batch_size, clouds, np.random.default_rng(seed) if shuffle else None)
+
     def read_clouds(self) -> np.ndarray:
         """The stored world-frame clouds of every state, ``(n_states, N, 2)`` float32."""
-        try:
-            with h5py.File(self.path, "r") as f:
-                return f[S.CLOUDS][()]
-        except (OSError, KeyError, ValueError) as exc:
-            raise DatasetError(f"{str(self.path)!r}: cannot read /clouds ({exc}); the file is damaged.") from exc
+        return self._read_array(S.CLOUDS)
 
     def trajectory(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """States ``(T+1, 3)`` and actions ``(T, 3)`` of the ``k``-th trajectory in the file."""
@@ -370,6 +397,12 @@ class Dataset:
             frame["cloud"] = list(t.cloud)
             frame["next_cloud"] = list(t.next_cloud)
         return frame
+
+    def validation_problems(self) -> list[str]:
+        """Every validation problem of the file (empty when valid); see :mod:`pushdata.validate`."""
+        from pushdata.validate import validation_problems
+
+        return validation_problems(self)
 
     def summary(self) -> dict[str, Any]:
         """A readable summary (what ``pushctl dataset info`` prints)."""

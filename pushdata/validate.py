@@ -44,28 +44,32 @@ def validation_problems(ds: Dataset) -> list[str]:
 
 def _structure_problems(ds: Dataset) -> list[str]:
     out: list[str] = []
-    offsets, states, actions = ds.state_offsets, ds.states, ds.actions
-    if states.dtype != np.float64 or states.ndim != 2 or states.shape[1:] != (3,):
-        out.append(f"/states must be (n, 3) float64, got {states.shape} {states.dtype}")
-    if actions.dtype != np.float64 or actions.ndim != 2 or actions.shape[1:] != (3,):
-        out.append(f"/actions must be (n, 3) float64, got {actions.shape} {actions.dtype}")
+    offsets = ds.state_offsets
+    states_shape, actions_shape = tuple(ds.states_shape), tuple(ds.actions_shape)
+    if ds.states_dtype != np.float64 or len(states_shape) != 2 or states_shape[1:] != (3,):
+        out.append(f"/states must be (n, 3) float64, got {states_shape} {ds.states_dtype}")
+        return out
+    if ds.actions_dtype != np.float64 or len(actions_shape) != 2 or actions_shape[1:] != (3,):
+        out.append(f"/actions must be (n, 3) float64, got {actions_shape} {ds.actions_dtype}")
+        return out
+    n_states, n_actions = states_shape[0], actions_shape[0]
     if offsets.ndim != 1 or len(offsets) < 1 or offsets[0] != 0:
         out.append("/trajectories/state_offsets must start at 0")
     elif (np.diff(offsets) < 1).any():
         out.append("/trajectories/state_offsets must increase by at least 1 per trajectory")
-    elif offsets[-1] != len(states):
-        out.append(f"/trajectories/state_offsets ends at {offsets[-1]} but there are {len(states)} states")
+    elif offsets[-1] != n_states:
+        out.append(f"/trajectories/state_offsets ends at {offsets[-1]} but there are {n_states} states")
     n_traj = len(offsets) - 1
-    if len(actions) != len(states) - n_traj:
-        out.append(f"{len(actions)} actions for {len(states)} states in {n_traj} trajectories "
-                   f"(expected {len(states) - n_traj})")
+    if n_actions != n_states - n_traj:
+        out.append(f"{n_actions} actions for {n_states} states in {n_traj} trajectories "
+                   f"(expected {n_states - n_traj})")
     for name, arr in (("status", ds.status), ("seed", ds.trajectory_seed), ("index", ds.trajectory_index)):
         if len(arr) != n_traj:
             out.append(f"/trajectories/{name} has {len(arr)} entries for {n_traj} trajectories")
-    if ds.declared_counts != (n_traj, len(actions)):
+    if ds.declared_counts != (n_traj, n_actions):
         out.append(f"root attributes declare {ds.declared_counts[0]} trajectories and {ds.declared_counts[1]} "
-                   f"transitions, the data holds {n_traj} and {len(actions)}")
-    expected_cloud = (len(states), ds.shape.n_cloud, 2)
+                   f"transitions, the data holds {n_traj} and {n_actions}")
+    expected_cloud = (n_states, ds.shape.n_cloud, 2)
     if tuple(ds.cloud_shape) != expected_cloud or ds.cloud_dtype != np.float32:
         out.append(f"/clouds must be {expected_cloud} float32, got {tuple(ds.cloud_shape)} {ds.cloud_dtype}")
     return out
@@ -90,7 +94,10 @@ def _shape_problems(ds: Dataset) -> list[str]:
 
 def _value_problems(ds: Dataset) -> list[str]:
     out = []
-    states, actions = ds.states, ds.actions
+    try:
+        states, actions = ds.states, ds.actions
+    except DatasetError as exc:
+        return [str(exc)]
     if not np.isfinite(states).all():
         out.append(f"/states holds {int((~np.isfinite(states)).sum())} NaN or infinite values")
     if not np.isfinite(actions).all():

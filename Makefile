@@ -1,0 +1,33 @@
+# Two commands on a fresh machine: `make demo` (the main job on the shipped defaults) and `make test`.
+# Both create ./.venv on first use and install what they need (torch pinned to the CPU build 2.13.0).
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+PUSHCTL := $(VENV)/bin/pushctl
+DEMO_OUT ?= out/demo
+
+.PHONY: install demo test lint bench clean
+
+install: $(VENV)/.installed
+
+$(VENV)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet torch==2.13.0
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $@
+
+demo: install
+	$(PUSHCTL) shape show U --out $(DEMO_OUT)/U.png
+	$(PUSHCTL) dataset info datasets/U.h5
+	$(PUSHCTL) dataset build --shape U --trajectories 20 --seed 1 --out $(DEMO_OUT)/U_demo.h5 --overwrite
+
+test: install
+	$(PY) -m pytest
+
+lint: install
+	$(VENV)/bin/ruff check pushdata pushmodels pushcontrol cli tests scripts
+	$(VENV)/bin/mypy
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

@@ -1,0 +1,123 @@
+"""Where trajectories are collected: local worker processes (default) or a Ray cluster.
+
+Both backends yield :class:`~pushdata.io.TrajectoryRecord` objects **in the order of the requested
+indices**, and each trajectory is a pure function of ``(shape, sim config, build seed, index)``, so the
+data does not depend on the backend or the number of workers.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+from pushdata.errors import ConfigError, MissingDependencyError
+from pushdata.io import TrajectoryRecord
+from pushdata.shapes import Shape
+
+__all__ = ["BACKENDS", "run_trajectories"]
+
+BACKENDS = ("local", "ray")
+
+_WORKER_SIM: Any = None
+
+
+def _init_worker(shape_dict: dict[str, Any], sim_config_dict: dict[str, Any]) -> None:
+    global _WORKER_SIM
+    from pushdata.config import SimConfig
+    from pushdata.sim import PushSim
+
+    _WORKER_SIM = PushSim(Shape.from_dict(shape_dict), SimConfig.from_dict(sim_config_dict))
+
+
+def _worker_collect(job: tuple[int, dict[str, Any]]) -> TrajectoryRecord:
+    from pushdata.collect import CollectConfig, collect_trajectory
+
+    index, config_dict = job
+    return collect_trajectory(_WORKER_SIM, index, CollectConfig.from_dict(config_dict))
+
+
+def run_trajectories(
+    shape: Shape,
+    config: Any,
+    sim_config: Any,
+    indices: Sequence[int],
+    *,
+    backend: str = "local",
+    address: str | None = None,
+) -> Iterator[TrajectoryRecord]:
+    """Collect trajectories ``indices`` of the build described by ``config`` (a ``CollectConfig``).
+
+    Args:
+        shape: the shape to push.
+        config: the build's ``CollectConfig`` (``workers`` processes or Ray actors).
+        sim_config: the ``SimConfig`` every worker's simulator uses.
+        indices: trajectory indices, yielded in this order.
+        backend: ``"local"`` (multiprocessing, one PyBullet client per process) or ``"ray"``.
+        address: Ray cluster address (``"auto"``, ``"ray://host:10001"``); None starts a local Ray.
+    """
+    if backend not in BACKENDS:
+        raise ConfigError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}.")
+    if not indices:
+        return iter(())
+    if backend == "ray":
+        return _run_ray(shape, config, sim_config, list(indices), address)
+    if address is not None:
+        raise ConfigError("--address only applies to --backend ray.")
+    return _run_local(shape, config, sim_config, list(indices))
+
+
+def _run_local(shape: Shape, config: Any, sim_config: Any, indices: list[int]) -> Iterator[TrajectoryRecord]:
+    from pushdata.collect import collect_trajectory
+
+    if config.workers == 1 or len(indices) == 1:
+        from pushdata.sim import PushSim
+
+        with PushSim(shape, sim_config) as sim:
+            for index in indices:
+                yield collect_trajectory(sim, index, config)
+        return
+    context = mp.get_context("spawn")  # fresh interpreters: no PyBullet or torch state inherited
+    jobs = [(index, config.to_dict()) for index in indices]
+    with context.Pool(min(config.workers, len(indices)), initializer=_init_worker,
+                      initargs=(shape.to_dict(), sim_config.to_dict())) as pool:
+        yield from pool.imap(_worker_collect, jobs, chunksize=1)
+
+
+def _run_ray(shape: Shape, config: Any, sim_config: Any, indices: list[int],
+             address: str | None) -> Iterator[TrajectoryRecord]:
+    try:
+        import ray
+        from ray.util import ActorPool
+    except ImportError as exc:
+        raise MissingDependencyError(
+            "the Ray backend needs ray: pip install 'pushctl[ray]' (or pip install -e '.[ray]' in a checkout)."
+        ) from exc
+    started_here = not ray.is_initialized()
+    if started_here:
+        options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "logging_level": "ERROR"}
+        if address is None:
+            options["num_cpus"] = config.workers
+        ray.init(address=address, **options)
+
+    @ray.remote(num_cpus=1)
+    class _SimActor:
+        """One PyBullet client per actor, created inside the worker process."""
+
+        def __init__(self, shape_dict: dict[str, Any], sim_config_dict: dict[str, Any]) -> None:
+            _init_worker(shape_dict, sim_config_dict)
+
+        def collect(self, index: int, config_dict: dict[str, Any]) -> TrajectoryRecord:
+            return _worker_collect((index, config_dict))
+
+    actors = [_SimActor.remote(shape.to_dict(), sim_config.to_dict())
+              for _ in range(min(config.workers, len(indices)))]
+    config_dict = config.to_dict()
+    try:
+        pool = ActorPool(actors)
+        yield from pool.map(lambda actor, index: actor.collect.remote(index, config_dict), indices)
+    finally:
+        for actor in actors:
+            ray.kill(actor)
+        if started_here:
+            ray.shutdown()
