@@ -8,10 +8,12 @@ data does not depend on the backend or the number of workers.
 from __future__ import annotations
 
 import multiprocessing as mp
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from collections.abc import Iterator, Sequence
 from typing import Any
 
-from pushdata.errors import ConfigError, MissingDependencyError
+from pushdata.errors import ConfigError, MissingDependencyError, SimulationError
 from pushdata.io import TrajectoryRecord
 from pushdata.shapes import Shape
 
@@ -79,9 +81,13 @@ def _run_local(shape: Shape, config: Any, sim_config: Any, indices: list[int]) -
         return
     context = mp.get_context("spawn")  # fresh interpreters: no PyBullet or torch state inherited
     jobs = [(index, config.to_dict()) for index in indices]
-    with context.Pool(min(config.workers, len(indices)), initializer=_init_worker,
-                      initargs=(shape.to_dict(), sim_config.to_dict())) as pool:
-        yield from pool.imap(_worker_collect, jobs, chunksize=1)
+    try:
+        with ProcessPoolExecutor(min(config.workers, len(indices)), mp_context=context, initializer=_init_worker,
+                                 initargs=(shape.to_dict(), sim_config.to_dict())) as pool:
+            yield from pool.map(_worker_collect, jobs)
+    except BrokenProcessPool as exc:  # a worker died (killed, out of memory): say so instead of hanging
+        raise SimulationError("worker_died", f"a collection worker process died ({exc}); finished shards are "
+                              "kept, rerun the same command to resume.") from exc
 
 
 def _run_ray(shape: Shape, config: Any, sim_config: Any, indices: list[int],

@@ -5,10 +5,12 @@ seeded by ``SeedSequence([s, i])``, and every trajectory starts from a fully res
 does not depend on how trajectories are split across workers.
 
 Actions are sampled uniformly: ``p`` over the reachable perimeter points, ``phi`` over
-``[-max_phi, max_phi]`` and ``l`` over ``[min_push_length, max_push_length]``. An action whose nominal
-outcome (the object's centre moved by ``l`` along the push direction) would leave the start-pose region
-of the workspace is redrawn (up to ``max_redraws`` times), which keeps most trajectories on the table
-without biasing the action distribution near the workspace centre.
+``[-max_phi, max_phi]`` and ``l`` over ``[min_push_length, max_push_length]``. An action is redrawn (up to
+``max_redraws`` times) when it is infeasible by geometry alone, before anything is simulated: its nominal
+outcome (the object's centre moved by ``l`` along the push direction) would leave the workspace shrunk by
+half the object's size, the rod would start inside the object (a narrow notch), or the rod's path would
+leave the Panda's reach. Failures that remain (tipping, leaving the table, IK) end the trajectory and are
+recorded in its status.
 """
 
 from __future__ import annotations
@@ -23,6 +25,10 @@ from pushdata.errors import ConfigError, SimulationError
 from pushdata.io import TrajectoryRecord
 from pushdata.schema import STATUS_OK
 from pushdata.shapes import Shape
+
+_REACH_M = (0.29, 0.78)
+"""Radial distances (m) from the Panda's base axis that the sampler keeps the rod within (a little inside
+``pushdata.sim.REACH_M``, so sampled pushes do not fail with ``ik_failed``)."""
 
 __all__ = ["CollectConfig", "trajectory_seed", "sample_action", "collect_trajectory", "collect"]
 
@@ -72,11 +78,13 @@ def trajectory_seed(seed: int, index: int) -> int:
 def sample_action(shape: Shape, state: np.ndarray, sim_config: Any, rng: np.random.Generator,
                   max_redraws: int = 20) -> np.ndarray:
     """Draw a random action ``[p, phi, l]`` for ``state`` (world frame), see the module docstring."""
-    from pushdata.actions import push_path_world
+    from pushdata.actions import approach_is_clear, push_path_world, rod_line_world
 
     bounds = sim_config.bounds
-    low, high = np.asarray(sim_config.start_low, float), np.asarray(sim_config.start_high, float)
+    low, high = np.asarray(sim_config.workspace_low, float), np.asarray(sim_config.workspace_high, float)
+    reach_low, reach_high = _REACH_M
     reachable = shape.reachable_indices
+    margin = 0.5 * float(shape.extent.max())  # keep the whole object, not just its centre, in the workspace
     action = np.zeros(3)
     for _ in range(max_redraws + 1):
         action = np.array([
@@ -86,7 +94,11 @@ def sample_action(shape: Shape, state: np.ndarray, sim_config: Any, rng: np.rand
         ])
         _, _, direction_world = push_path_world(shape, state, action)
         nominal = state[:2] + action[2] * direction_world
-        if (nominal >= low).all() and (nominal <= high).all():
+        rod_start, rod_end = rod_line_world(shape, state, action, sim_config.standoff)
+        reach = np.linalg.norm(np.stack([rod_start, rod_end]), axis=1)
+        if ((nominal >= low + margin).all() and (nominal <= high - margin).all()
+                and ((reach > reach_low) & (reach < reach_high)).all()
+                and approach_is_clear(shape, state, action, sim_config.standoff)):
             break
     return action
 

@@ -1,0 +1,455 @@
+"""The PyBullet pushing simulator: a Franka Panda with a pusher rod pushes a planar rigid body on a table.
+
+World frame: origin at the Panda's base, ``z`` up, table surface at ``z = 0``. State ``x = [x, y, theta]``
+of the object's body frame (origin at the polygon centroid) in the world frame, ``theta`` wrapped to
+``(-pi, pi]``. Action ``u = [p, phi, l]`` (see :mod:`pushdata.actions`).
+
+How a push ``u`` is executed (:meth:`PushSim.push`):
+
+1. The paper's push line ``x_start -> x_end`` (eq. (1)-(2), :func:`~pushdata.actions.push_path_world`) is
+   computed from the current state. With ``n`` the outward normal at ``x_start`` and ``d`` the unit push
+   direction (world frame), the **rod centre** moves on the parallel line ``c(s) = x_start + r n + s d``
+   (``r`` the rod radius): at ``s = 0`` the rod's surface touches the contact point ``x_start``, tangent to
+   the edge there, and the rod's material point that touched ``x_start`` ends at ``x_end``.
+2. **Meaning of ``l``**: the rod travels ``s`` from ``-standoff`` to ``l``: it starts ``standoff`` metres
+   before touching the contact point (so it never starts inside the object) and then moves ``l`` metres
+   past it. A centred push along the inward normal (``phi = 0``) therefore moves the object by about
+   ``l``; ``l = 0`` only brings the rod to the surface.
+3. Free-space moves touch nothing and are kinematic: the arm is placed (``resetJointState``) at the
+   inverse-kinematics solution of the stand-off point, rod tip ``pusher_height`` above the table, rod
+   vertical. If the rod there overlaps the object, the push fails with ``approach_collision``; if any
+   point of the line cannot be reached within ``ik_tolerance``, with ``ik_failed`` (both before anything
+   moves: the state is unchanged).
+4. The push itself is real dynamics: the arm's joints follow, under position control with the joint
+   effort limits of the URDF, a straight Cartesian line at a trapezoidal speed profile (``push_speed``,
+   ``push_acceleration``); the joint targets interpolate IK solutions every ``ik_waypoint_spacing``.
+5. The rod lifts off (kinematically back to the home pose) and the simulation runs until the object is
+   at rest (speed below ``settle_linear_speed`` and ``settle_angular_speed`` for ``settle_steps``
+   steps, at most ``settle_max_time``); then the new state is read. An object whose centre left the table
+   fails with ``off_table``, one tilted by more than ``max_tilt`` with ``tipped``, one outside the
+   workspace box with ``out_of_workspace``; after these the simulator must be ``reset`` or ``set_state``.
+
+Object-table friction is, by default, the exact Coulomb friction of a uniform pressure over the footprint
+(:class:`~pushdata.body.SupportFriction`), because PyBullet's own friction depends on the object's heading
+(``SimConfig.friction_model``). The vertical rod's tip reaches the push height between about
+:data:`REACH_M` metres from the robot's base axis.
+
+Every push starts with empty contact caches and the object placed flat and at rest at ``[x, y, theta]``,
+so its outcome depends only on the state and the action (bit for bit, no wall clock), never on earlier
+pushes or on other simulators in the process.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from pushdata.actions import push_path_world, validate_action
+from pushdata.body import SupportFriction, create_object_body, create_table
+from pushdata.config import SimConfig
+from pushdata.errors import ConfigError, SimulationError
+from pushdata.geometry import body_to_world, rotation_matrix, wrap_angle
+from pushdata.panda import FINGERTIP_IN_HAND, ROD_TOP_IN_HAND, PandaArm, TrapezoidProfile
+from pushdata.shapes import Shape
+
+__all__ = ["FAILURE_REASONS", "REACH_M", "PushResult", "SimStats", "PushSim"]
+
+FAILURE_REASONS = ("off_table", "out_of_workspace", "tipped", "ik_failed", "approach_collision")
+"""Values of :attr:`SimulationError.reason` raised by :meth:`PushSim.push`."""
+
+REACH_M = (0.27, 0.80)
+"""Approximate horizontal distances (m) from the Panda's base axis between which the vertical rod's tip
+reaches the push height (measured with the default rod; outside, pushes fail with ``ik_failed``)."""
+
+_FINGER_CLEARANCE = 0.005  # m the closed fingertips must stay above the object's top while pushing
+_APPROACH_TOLERANCE = 1e-6  # m of overlap tolerated between the rod at stand-off and the object
+_PARKING_HEIGHT = 5.0  # m above the table where the object waits while contact caches are emptied
+
+
+@dataclass(frozen=True)
+class PushResult:
+    """One executed push.
+
+    Attributes:
+        state_before: ``[x, y, theta]`` before the push (m, m, rad; world frame).
+        action: ``[p, phi, l]`` as executed (``p`` an integer value).
+        state_after: ``[x, y, theta]`` after the object came to rest.
+        push_start_world: the paper's ``x_start`` (eq. (1)), the contact point (m, ``(2,)``).
+        push_end_world: the paper's ``x_end`` (eq. (2)) (m, ``(2,)``).
+        sim_steps: physics steps simulated (push and settle).
+        sim_seconds: simulated time (s), ``sim_steps * time_step``.
+    """
+
+    state_before: np.ndarray
+    action: np.ndarray
+    state_after: np.ndarray
+    push_start_world: np.ndarray
+    push_end_world: np.ndarray
+    sim_steps: int
+    sim_seconds: float
+
+
+@dataclass
+class SimStats:
+    """Counters of a :class:`PushSim` (wall times in seconds, from ``time.perf_counter``).
+
+    Attributes:
+        pushes: successful pushes. failures: pushes that raised :class:`SimulationError`.
+        sim_steps: physics steps. step_seconds: wall time inside ``stepSimulation``.
+        push_seconds: wall time inside :meth:`PushSim.push` (includes ``step_seconds``).
+    """
+
+    pushes: int = 0
+    failures: int = 0
+    sim_steps: int = 0
+    step_seconds: float = 0.0
+    push_seconds: float = 0.0
+
+    @property
+    def step_share(self) -> float:
+        """Fraction of the push wall time spent stepping the physics."""
+        return self.step_seconds / self.push_seconds if self.push_seconds > 0 else 0.0
+
+
+class PushSim:
+    """A Panda pushing one planar shape in its own PyBullet client (see the module docstring).
+
+    Args:
+        shape: the pushed object.
+        config: physics, control and workspace parameters.
+        gui: open the PyBullet GUI (one per process) instead of the headless ``DIRECT`` mode.
+
+    Attributes:
+        shape, config, action_bounds (``config.bounds``), stats (:class:`SimStats`).
+
+    Gymnasium-style use::
+
+        with PushSim(get_shape("U")) as sim:
+            state, info = sim.reset(seed=0)
+            state, reward, terminated, truncated, info = sim.step([10, 0.0, 0.05])
+    """
+
+    def __init__(self, shape: Shape, config: SimConfig | None = None, *, gui: bool = False) -> None:
+        import pybullet as p
+
+        self.shape = shape
+        self.config = config if config is not None else SimConfig()
+        self.action_bounds = self.config.bounds
+        self.stats = SimStats()
+        cfg = self.config
+        _check_rod_fits(shape, cfg)
+        self._p = p
+        self._client = p.connect(p.GUI if gui else p.DIRECT)
+        if self._client < 0:
+            raise ConfigError("could not start a PyBullet client (only one GUI per process; is there a display?).")
+        self._closed = False
+        c = self._client
+        p.setGravity(0.0, 0.0, -cfg.gravity, physicsClientId=c)
+        p.setPhysicsEngineParameter(fixedTimeStep=cfg.time_step, numSolverIterations=cfg.solver_iterations,
+                                    numSubSteps=0, deterministicOverlappingPairs=1, physicsClientId=c)
+        if gui:
+            p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=c)
+            p.resetDebugVisualizerCamera(1.1, 50.0, -45.0, [0.55, 0.0, 0.0], physicsClientId=c)
+        own_friction = cfg.friction_model == "uniform_pressure"
+        self._table = create_table(c, 0.0 if own_friction else cfg.table_friction, cfg.table_low, cfg.table_high,
+                                   visual=gui)
+        self._arm = PandaArm(c, shape.pusher_radius, cfg.pusher_length, cfg.pusher_friction)
+        self._object = create_object_body(shape, c, visual=gui)
+        self._friction = (SupportFriction(shape, c, self._object, mu=shape.friction * cfg.table_friction,
+                                          gravity=cfg.gravity, time_step=cfg.time_step,
+                                          n_samples=cfg.friction_samples) if own_friction else None)
+        self._rng = np.random.default_rng()
+        self._state = np.array([*np.add(cfg.start_low, cfg.start_high) / 2.0, 0.0])
+        self._failure: str | None = None
+        self._place(self._state)
+
+    @property
+    def client_id(self) -> int:
+        """The PyBullet client id of this simulator (for inspection, e.g. ``p.getContactPoints``)."""
+        return self._client
+
+    @property
+    def object_id(self) -> int:
+        """The PyBullet body id of the pushed object."""
+        return self._object
+
+    @property
+    def arm_id(self) -> int:
+        """The PyBullet body id of the Panda (with its rod)."""
+        return self._arm.body
+
+    # ------------------------------------------------------------------ episode API
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode: place the object and send the arm home.
+
+        Args:
+            seed: seeds the generator of random start poses (``None`` continues the current one).
+            options: ``{"state": [x, y, theta]}`` places the object exactly there instead of drawing a
+                pose uniformly from the start box (``config.start_low .. start_high``, any ``theta``).
+
+        Returns:
+            ``(state, info)``: the start state ``(3,)`` and ``{"seed": seed}``.
+        """
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        options = dict(options or {})
+        unknown = sorted(set(options) - {"state"})
+        if unknown:
+            raise ConfigError(f"unknown reset options {unknown}; the only option is 'state': [x, y, theta].")
+        if "state" in options:
+            state = self._checked_state(options["state"])
+        else:
+            xy = self._rng.uniform(self.config.start_low, self.config.start_high)
+            state = np.array([xy[0], xy[1], wrap_angle(self._rng.uniform(-math.pi, math.pi))])
+        self.set_state(state)
+        return self.get_state(), {"seed": seed}
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Gymnasium-style push: ``(state, reward, terminated, truncated, info)``.
+
+        The reward is always ``0.0`` and ``truncated`` ``False``. On a :class:`SimulationError`,
+        ``terminated`` is ``True`` and ``info`` holds ``"failure"`` (the reason) and ``"message"``; else
+        ``info["result"]`` is the :class:`PushResult`. An invalid action raises :class:`ActionError`.
+        """
+        try:
+            result = self.push(action)
+        except SimulationError as exc:
+            return self.get_state(), 0.0, True, False, {"failure": exc.reason, "message": str(exc)}
+        return result.state_after.copy(), 0.0, False, False, {"result": result}
+
+    def get_state(self) -> np.ndarray:
+        """The current state ``[x, y, theta]`` (m, m, rad; a copy)."""
+        return self._state.copy()
+
+    def set_state(self, state: Any) -> None:
+        """Place the object flat and at rest at ``[x, y, theta]`` and send the arm home."""
+        self._state = self._checked_state(state)
+        self._failure = None
+        self._forget_contacts()
+        self._place(self._state)
+
+    def observe_cloud(self, state: Any) -> np.ndarray:
+        """The shape's body-frame cloud moved to ``state``: world-frame points ``(N, 2)`` (m)."""
+        return body_to_world(self.shape.cloud_body, np.asarray(state, dtype=float))
+
+    # ------------------------------------------------------------------ the push
+    def push(self, action: Any) -> PushResult:
+        """Execute ``action = [p, phi, l]`` from the current state (see the module docstring).
+
+        Returns:
+            The :class:`PushResult`; the simulator's state becomes ``result.state_after``.
+
+        Raises:
+            ActionError: the action is malformed or outside ``action_bounds``.
+            SimulationError: with ``reason`` in :data:`FAILURE_REASONS`. ``ik_failed`` and
+                ``approach_collision`` leave the state unchanged; after the others call :meth:`reset` or
+                :meth:`set_state`.
+        """
+        wall_start = time.perf_counter()
+        try:
+            result = self._push(action)
+        except SimulationError:
+            self.stats.failures += 1
+            raise
+        finally:
+            self.stats.push_seconds += time.perf_counter() - wall_start
+        self.stats.pushes += 1
+        return result
+
+    def _push(self, action: Any) -> PushResult:
+        p_index, phi, length = validate_action(self.shape, action, self.action_bounds)
+        if self._failure is not None:
+            raise SimulationError(
+                self._failure, f"the last push failed ({self._failure}); call reset() or set_state() first."
+            )
+        cfg, radius = self.config, float(self.shape.pusher_radius)
+        state_before = self._state.copy()
+        executed = np.array([float(p_index), phi, length])
+        start_world, end_world, direction = push_path_world(self.shape, state_before, executed)
+        normal = rotation_matrix(float(state_before[2])) @ self.shape.perimeter_normals_body[p_index]
+        line_origin = start_world + radius * normal  # rod centre when its surface touches x_start
+        s_values = np.linspace(-cfg.standoff, length, max(2, math.ceil((length + cfg.standoff)
+                                                                     / cfg.ik_waypoint_spacing) + 1))
+        rod_start = line_origin + s_values[0] * direction
+        self._check_standoff(rod_start, state_before)
+        q_waypoints = self._solve_line(line_origin, direction, s_values)
+        self._forget_contacts()
+        self._place(state_before, q_waypoints[0])
+        self._check_rod_clear()
+        steps = self._drive(q_waypoints, s_values)
+        self._arm.set_joints(self._arm.home)  # lift off (kinematic: nothing is touched on the way)
+        steps += self._settle()
+        state_after = self._read_state()
+        self._state = state_after
+        return PushResult(state_before, executed, state_after.copy(), start_world, end_world, steps,
+                          steps * cfg.time_step)
+
+    def _check_standoff(self, rod_start: np.ndarray, state: np.ndarray) -> None:
+        footprint = Polygon(body_to_world(self.shape.polygon_body, state))
+        gap = float(shapely.distance(footprint, shapely.points(rod_start)))
+        if gap < float(self.shape.pusher_radius) - _APPROACH_TOLERANCE:
+            raise SimulationError(
+                "approach_collision",
+                f"the rod at its stand-off point {np.round(rod_start, 4).tolist()} overlaps the object by "
+                f"{self.shape.pusher_radius - gap:.4f} m; choose another p or a smaller |phi|.",
+            )
+
+    def _solve_line(self, origin: np.ndarray, direction: np.ndarray, s_values: np.ndarray) -> np.ndarray:
+        cfg = self.config
+        xy = origin + s_values[:, None] * direction
+        targets = np.column_stack([xy, np.full(len(xy), cfg.pusher_height)])
+        q_waypoints, errors = self._arm.solve_path(targets, cfg.ik_tolerance)
+        if len(errors) < len(targets) or errors[-1] > cfg.ik_tolerance:
+            self._arm.set_joints(self._arm.home)
+            bad = targets[len(errors) - 1]
+            raise SimulationError(
+                "ik_failed",
+                f"the arm cannot put the rod tip at {np.round(bad, 4).tolist()}, {math.hypot(bad[0], bad[1]):.3f} m "
+                f"from the base axis (error {errors[-1]:.4f} m > ik_tolerance {cfg.ik_tolerance} m); the rod "
+                f"reaches about {REACH_M[0]}..{REACH_M[1]} m from the base.",
+            )
+        return q_waypoints
+
+    def _check_rod_clear(self) -> None:
+        points = self._p.getClosestPoints(self._arm.body, self._object, 0.0, physicsClientId=self._client)
+        depth = min((pt[8] for pt in points), default=0.0)
+        if depth < -1e-4:
+            self._place(self._state)
+            raise SimulationError(
+                "approach_collision",
+                f"the arm at the stand-off pose penetrates the object by {-depth:.4f} m.",
+            )
+
+    def _drive(self, q_waypoints: np.ndarray, s_values: np.ndarray) -> int:
+        """Follow the push line with a trapezoidal speed profile under joint position control."""
+        cfg = self.config
+        profile = TrapezoidProfile(float(s_values[-1] - s_values[0]), cfg.push_speed, cfg.push_acceleration)
+        return self._arm.follow_path(q_waypoints, s_values - s_values[0], profile, time_step=cfg.time_step,
+                                     kp=cfg.joint_position_gain, kd=cfg.joint_velocity_gain, step=self._step)
+
+    def _settle(self) -> int:
+        cfg, p, c = self.config, self._p, self._client
+        calm = 0
+        max_steps = math.ceil(cfg.settle_max_time / cfg.time_step)
+        for k in range(1, max_steps + 1):
+            self._step()
+            linear, angular = p.getBaseVelocity(self._object, physicsClientId=c)
+            if math.hypot(*linear) < cfg.settle_linear_speed and math.hypot(*angular) < cfg.settle_angular_speed:
+                calm += 1
+                if calm >= cfg.settle_steps:
+                    return k
+            else:
+                calm = 0
+        return max_steps
+
+    def _step(self) -> None:
+        if self._friction is not None:
+            self._friction.apply()
+        started = time.perf_counter()
+        self._p.stepSimulation(physicsClientId=self._client)
+        self.stats.step_seconds += time.perf_counter() - started
+        self.stats.sim_steps += 1
+
+    # ------------------------------------------------------------------ helpers
+    def _read_state(self) -> np.ndarray:
+        cfg = self.config
+        position, orientation = self._p.getBasePositionAndOrientation(self._object, physicsClientId=self._client)
+        matrix = np.array(self._p.getMatrixFromQuaternion(orientation)).reshape(3, 3)
+        state = np.array([position[0], position[1], wrap_angle(math.atan2(matrix[1, 0], matrix[0, 0]))])
+        tilt = math.acos(min(1.0, max(-1.0, matrix[2, 2])))
+        where = np.round(state, 4).tolist()
+        failure = None
+        if not (_inside(state[:2], cfg.table_low, cfg.table_high) and position[2] > -self.shape.thickness):
+            failure = ("off_table", f"the object left the table: state {where}, z={position[2]:.3f} m.")
+        elif tilt > cfg.max_tilt:
+            failure = ("tipped", f"the object tipped over: tilt {tilt:.3f} rad > max_tilt {cfg.max_tilt} rad.")
+        elif not _inside(state[:2], cfg.workspace_low, cfg.workspace_high):
+            failure = ("out_of_workspace", f"the object left the workspace {cfg.workspace_low}..{cfg.workspace_high}: "
+                       f"state {where}.")
+        if failure is not None:
+            self._state = state
+            self._failure = failure[0]
+            raise SimulationError(*failure)
+        return state
+
+    def _checked_state(self, state: Any) -> np.ndarray:
+        try:
+            values = np.asarray(state, dtype=float).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"state {state!r} must be three numbers [x, y, theta] ({exc}).") from exc
+        if values.shape != (3,) or not np.isfinite(values).all():
+            raise ConfigError(f"state must be three finite numbers [x, y, theta], got {state!r}.")
+        if not _inside(values[:2], self.config.workspace_low, self.config.workspace_high):
+            raise ConfigError(
+                f"state {values.tolist()!r} is outside the workspace {self.config.workspace_low}.."
+                f"{self.config.workspace_high} (m); place the object inside it."
+            )
+        return np.array([values[0], values[1], wrap_angle(values[2])])
+
+    def _forget_contacts(self) -> None:
+        """Empty every contact cache (warm-start impulses included), so no push depends on earlier ones.
+
+        The object is lifted far above the table and the arm sent home; one collision-detection pass then
+        drops all cached contact points, as every pair is farther apart than the contact threshold.
+        """
+        p, c = self._p, self._client
+        p.resetBasePositionAndOrientation(self._object, [0.0, 0.0, _PARKING_HEIGHT], [0.0, 0.0, 0.0, 1.0],
+                                          physicsClientId=c)
+        self._arm.set_joints(self._arm.home)
+        p.performCollisionDetection(physicsClientId=c)
+
+    def _place(self, state: np.ndarray, arm_joints: np.ndarray | None = None) -> None:
+        p, c = self._p, self._client
+        quaternion = p.getQuaternionFromEuler([0.0, 0.0, float(state[2])])
+        p.resetBasePositionAndOrientation(self._object, [float(state[0]), float(state[1]),
+                                                         self.shape.thickness / 2.0], quaternion, physicsClientId=c)
+        p.resetBaseVelocity(self._object, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=c)
+        self._arm.set_joints(self._arm.home if arm_joints is None else arm_joints)
+
+    # ------------------------------------------------------------------ lifetime
+    def close(self) -> None:
+        """Disconnect the PyBullet client (idempotent)."""
+        if not getattr(self, "_closed", True):
+            self._closed = True
+            try:
+                self._p.disconnect(physicsClientId=self._client)
+            except Exception:  # the client may already be gone at interpreter shutdown
+                pass
+
+    def __enter__(self) -> PushSim:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        self.close()
+
+
+def _check_rod_fits(shape: Shape, cfg: SimConfig) -> None:
+    """The rod must reach below the object's top while the fingers stay above it."""
+    protrusion = ROD_TOP_IN_HAND + cfg.pusher_length - FINGERTIP_IN_HAND
+    if cfg.pusher_height + protrusion < shape.thickness + _FINGER_CLEARANCE:
+        needed = shape.thickness + _FINGER_CLEARANCE - cfg.pusher_height - ROD_TOP_IN_HAND + FINGERTIP_IN_HAND
+        raise ConfigError(
+            f"shape {shape.name!r} is {shape.thickness} m thick but the rod sticks out only {protrusion:.3f} m "
+            f"below the fingers at pusher_height={cfg.pusher_height}; use SimConfig.pusher_length >= {needed:.3f}."
+        )
+    if cfg.pusher_height >= shape.thickness:
+        raise ConfigError(
+            f"SimConfig.pusher_height={cfg.pusher_height} m is not below the top of shape {shape.name!r} "
+            f"({shape.thickness} m thick): the rod would pass over it; lower pusher_height."
+        )
+
+
+def _inside(xy: np.ndarray, low: tuple[float, float], high: tuple[float, float]) -> bool:
+    return bool(low[0] <= xy[0] <= high[0] and low[1] <= xy[1] <= high[1])
