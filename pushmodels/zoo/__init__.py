@@ -1,1 +1,1 @@
-"""Placeholder package; filled by its issue."""
+"""Data folder of the pretrained checkpoints (``<model>-<shape>/``); see :mod:`pushmodels.pretrained`."""

@@ -1,0 +1,317 @@
+"""Checkpoint folders: ``model.safetensors`` + ``config.json`` (+ ``history.csv``, ``loss.png`` from training).
+
+Loading never runs code from the files: the weights are read with safetensors (a header of tensor shapes
+and raw bytes) and the description is plain JSON; ``pickle`` / ``torch.load`` are never used. A folder is
+refused with :class:`~pushmodels.errors.CheckpointError` when a file is missing, unreadable, truncated or
+inconsistent (the weights' SHA-256 is recorded in ``config.json``), when its format version is newer than
+this code, when its shape's perimeter table differs from the one recorded at training time, or when the
+caller expects another shape.
+
+``config.json`` holds (keys): ``format``, ``format_version``, ``package_version``, ``torch_version``,
+``created``, ``model`` (name, config, n_parameters, input_layout, output), ``shape`` (``Shape.to_dict()``),
+``perimeter_points_body`` and ``perimeter_normals_body`` (the table the model was trained with),
+``normalization``, ``weights_sha256``, and from training ``train`` (``TrainConfig.to_dict()``), ``dataset``
+(path, sha256, schema_version, sizes, seed), ``split`` (seed, validation trajectory ids, sizes), ``metrics``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import safetensors
+import safetensors.torch
+import torch
+
+from pushdata import __version__ as _package_version
+from pushdata.errors import ConfigError, PushctlError
+from pushdata.shapes import Shape
+from pushmodels._factory import create
+from pushmodels.base import DynamicsModel
+from pushmodels.errors import CheckpointError
+from pushmodels.features import input_names
+
+__all__ = [
+    "CHECKPOINT_FORMAT",
+    "CHECKPOINT_VERSION",
+    "WEIGHTS_FILE",
+    "CONFIG_FILE",
+    "HISTORY_FILE",
+    "LOSS_PLOT_FILE",
+    "Checkpoint",
+    "checkpoint_meta",
+    "save_checkpoint",
+    "load_checkpoint",
+    "prepare_out_dir",
+    "shapes_match",
+]
+
+CHECKPOINT_FORMAT = "pushmodels.checkpoint"
+CHECKPOINT_VERSION = "1.0.0"
+"""Version of the checkpoint layout (independent of the package version); a newer major is refused."""
+WEIGHTS_FILE = "model.safetensors"
+CONFIG_FILE = "config.json"
+HISTORY_FILE = "history.csv"
+LOSS_PLOT_FILE = "loss.png"
+_TABLE_ATOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """A loaded checkpoint.
+
+    Attributes:
+        path: the folder.
+        model: the :class:`DynamicsModel`, in eval mode, on the requested device.
+        meta: the parsed ``config.json``.
+    """
+
+    path: Path
+    model: DynamicsModel
+    meta: dict[str, Any]
+
+    @property
+    def name(self) -> str:
+        """The folder's name (the zoo uses ``"<model>-<shape>"``)."""
+        return self.path.name
+
+    @property
+    def shape(self) -> Shape:
+        """The shape the model was trained for."""
+        return self.model.shape
+
+    @property
+    def metrics(self) -> dict[str, Any]:
+        """Final training metrics (empty when the checkpoint was not written by the trainer)."""
+        return dict(self.meta.get("metrics") or {})
+
+    @property
+    def validation_trajectories(self) -> list[int]:
+        """Ids of the trajectories held out for validation during training."""
+        return [int(i) for i in (self.meta.get("split") or {}).get("validation_trajectories", [])]
+
+
+def checkpoint_meta(model: DynamicsModel, **sections: Any) -> dict[str, Any]:
+    """The ``config.json`` content describing ``model``, plus extra top-level ``sections`` (train, metrics...)."""
+    meta: dict[str, Any] = {
+        "format": CHECKPOINT_FORMAT,
+        "format_version": CHECKPOINT_VERSION,
+        "package_version": _package_version,
+        "torch_version": torch.__version__,
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "model": {
+            "name": model.model_name,
+            "config": model.config(),
+            "n_parameters": model.n_parameters(),
+            "input_layout": input_names(model.n_points),
+            "output": "body-frame displacement [dx_body, dy_body, dtheta], standardised; "
+                      "x_t+1 = x_t (+) displacement",
+        },
+        "shape": model.shape.to_dict(),
+        "perimeter_points_body": model.shape.perimeter_points_body.tolist(),
+        "perimeter_normals_body": model.shape.perimeter_normals_body.tolist(),
+        "normalization": model.normalization(),
+    }
+    meta.update(sections)
+    return meta
+
+
+def prepare_out_dir(out_dir: str | Path, *, overwrite: bool = False) -> Path:
+    """Create ``out_dir`` for a new checkpoint; refuse a non-empty folder unless ``overwrite``.
+
+    With ``overwrite`` only the checkpoint's own files are replaced; other files in the folder are left.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise CheckpointError(f"{str(out)!r} exists and is not a folder; choose another output folder.")
+    if out.is_dir() and any(out.iterdir()) and not overwrite:
+        raise CheckpointError(f"output folder {str(out)!r} is not empty; choose another one or pass --overwrite.")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def save_checkpoint(
+    model: DynamicsModel,
+    out_dir: str | Path,
+    meta: dict[str, Any],
+    *,
+    extra_files: dict[str, bytes] | None = None,
+    overwrite: bool = False,
+) -> Path:
+    """Write a checkpoint folder: weights, ``extra_files`` (e.g. history.csv, loss.png), then ``config.json``.
+
+    Each file is written under a temporary name and moved into place; ``config.json`` comes last, so a
+    folder with a ``config.json`` is complete.
+
+    Args:
+        model: the model to save (its buffers hold the shape tables and the normalisation).
+        out_dir: the checkpoint folder.
+        meta: the ``config.json`` content, usually from :func:`checkpoint_meta`.
+        extra_files: more files to write, name -> bytes.
+        overwrite: allow a non-empty folder (see :func:`prepare_out_dir`).
+
+    Returns:
+        The folder.
+    """
+    out = prepare_out_dir(out_dir, overwrite=overwrite)
+    tensors = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
+    # one metadata key only: safetensors writes a map, whose order would make the bytes vary
+    weights = safetensors.torch.save(tensors, metadata={"format": CHECKPOINT_FORMAT})
+    meta = dict(meta, weights_sha256=hashlib.sha256(weights).hexdigest())
+    try:
+        text = json.dumps(_finite(meta), indent=2, allow_nan=False)
+    except (TypeError, ValueError) as exc:
+        raise CheckpointError(f"checkpoint description is not plain JSON ({exc}).") from exc
+    _write_atomic(out / WEIGHTS_FILE, weights)
+    for name, data in (extra_files or {}).items():
+        _write_atomic(out / name, data)
+    _write_atomic(out / CONFIG_FILE, (text + "\n").encode())
+    return out
+
+
+def load_checkpoint(
+    path: str | Path, *, expect_shape: Shape | None = None, device: str | torch.device | None = None
+) -> Checkpoint:
+    """Load a checkpoint folder safely (safetensors + JSON only).
+
+    Args:
+        path: the checkpoint folder (or its ``config.json``).
+        expect_shape: refuse the checkpoint unless it was trained for this shape (same polygon, perimeter
+            table and cloud).
+        device: where to put the model (default CPU).
+
+    Raises:
+        CheckpointError: missing/corrupt/truncated files, a newer format, inconsistent tables, another shape.
+    """
+    folder = Path(path)
+    if folder.name == CONFIG_FILE:
+        folder = folder.parent
+    if not folder.is_dir():
+        raise CheckpointError(f"no checkpoint folder at {str(folder)!r}; expected a folder with "
+                              f"{WEIGHTS_FILE} and {CONFIG_FILE} (written by `pushctl model train`).")
+    meta = _read_meta(folder)
+    shape = _read_shape(folder, meta)
+    if expect_shape is not None and not shapes_match(shape, expect_shape):
+        raise CheckpointError(
+            f"checkpoint {str(folder)!r} was trained for shape {shape.name!r} ({shape.n_perimeter} perimeter "
+            f"points), not for {expect_shape.name!r} ({expect_shape.n_perimeter} points) with its geometry and "
+            "perimeter table; train a model for this shape or pick a matching checkpoint."
+        )
+    model_info = meta["model"]
+    try:
+        model = create(str(model_info["name"]), shape, **dict(model_info.get("config") or {}))
+    except (ConfigError, TypeError, ValueError) as exc:
+        raise CheckpointError(f"checkpoint {str(folder)!r}: cannot build its model ({exc}).") from exc
+    _load_weights(folder, meta, model)
+    return Checkpoint(folder, model.to(device or "cpu").eval(), meta)
+
+
+# ---------------------------------------------------------------------- helpers
+def _read_meta(folder: Path) -> dict[str, Any]:
+    config = folder / CONFIG_FILE
+    if not config.is_file():
+        raise CheckpointError(f"checkpoint {str(folder)!r} has no {CONFIG_FILE}; it is incomplete (training was "
+                              "interrupted?) or not a checkpoint folder.")
+    try:
+        meta = json.loads(config.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise CheckpointError(f"checkpoint {str(folder)!r}: {CONFIG_FILE} is not valid JSON ({exc}).") from exc
+    if not isinstance(meta, dict) or meta.get("format") != CHECKPOINT_FORMAT:
+        found = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
+        raise CheckpointError(f"checkpoint {str(folder)!r}: {CONFIG_FILE} is not a pushmodels checkpoint "
+                              f"(format {found!r}, expected {CHECKPOINT_FORMAT!r}).")
+    version = str(meta.get("format_version", ""))
+    major = version.split(".")[0]
+    if not major.isdigit():
+        raise CheckpointError(f"checkpoint {str(folder)!r}: bad format_version {version!r}.")
+    if int(major) > int(CHECKPOINT_VERSION.split(".")[0]):
+        raise CheckpointError(f"checkpoint {str(folder)!r} has format {version}, newer than this pushctl reads "
+                              f"({CHECKPOINT_VERSION}); upgrade pushctl (pip install -U pushctl).")
+    for key in ("model", "shape", "perimeter_points_body", "weights_sha256"):
+        if key not in meta:
+            raise CheckpointError(f"checkpoint {str(folder)!r}: {CONFIG_FILE} lacks the {key!r} entry.")
+    if not isinstance(meta["model"], dict) or "name" not in meta["model"]:
+        raise CheckpointError(f"checkpoint {str(folder)!r}: {CONFIG_FILE} 'model' must name the architecture.")
+    return meta
+
+
+def _read_shape(folder: Path, meta: dict[str, Any]) -> Shape:
+    try:
+        shape = Shape.from_dict(meta["shape"])
+    except (PushctlError, TypeError, ValueError) as exc:
+        raise CheckpointError(f"checkpoint {str(folder)!r}: bad shape description ({exc}).") from exc
+    try:
+        table = np.asarray(meta["perimeter_points_body"], dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise CheckpointError(f"checkpoint {str(folder)!r}: bad perimeter table ({exc}).") from exc
+    if table.shape != shape.perimeter_points_body.shape or not np.allclose(
+        table, shape.perimeter_points_body, atol=_TABLE_ATOL
+    ):
+        raise CheckpointError(
+            f"checkpoint {str(folder)!r}: its perimeter table ({table.shape[0]} points) differs from the one "
+            f"pushdata builds for shape {shape.name!r} now; the point indices p would mean other points. "
+            "Retrain the model with this version of pushctl."
+        )
+    return shape
+
+
+def shapes_match(a: Shape, b: Shape) -> bool:
+    """Whether a model trained for shape ``a`` may be used for ``b``: same perimeter table, polygon and cloud."""
+    return a.n_perimeter == b.n_perimeter and a.same_geometry(b)
+
+
+def _load_weights(folder: Path, meta: dict[str, Any], model: DynamicsModel) -> None:
+    weights_path = folder / WEIGHTS_FILE
+    if not weights_path.is_file():
+        raise CheckpointError(f"checkpoint {str(folder)!r} has no {WEIGHTS_FILE}; the folder is incomplete.")
+    data = weights_path.read_bytes()
+    try:
+        tensors = safetensors.torch.load(data)
+    except Exception as exc:  # safetensors raises SafetensorError, or others on bad headers
+        raise CheckpointError(f"checkpoint {str(folder)!r}: {WEIGHTS_FILE} is truncated or corrupt "
+                              f"({type(exc).__name__}: {exc}).") from exc
+    if hashlib.sha256(data).hexdigest() != meta["weights_sha256"]:
+        raise CheckpointError(f"checkpoint {str(folder)!r}: {WEIGHTS_FILE} does not match {CONFIG_FILE} "
+                              "(SHA-256 differs); the weights were replaced or damaged.")
+    expected = model.state_dict()
+    missing, unexpected = sorted(set(expected) - set(tensors)), sorted(set(tensors) - set(expected))
+    bad = [k for k in expected if k in tensors and tuple(tensors[k].shape) != tuple(expected[k].shape)]
+    if missing or unexpected or bad:
+        raise CheckpointError(f"checkpoint {str(folder)!r}: weights do not fit model {model.model_name!r} "
+                              f"(missing {missing[:3]}, unexpected {unexpected[:3]}, wrong size {bad[:3]}).")
+    model.load_state_dict(tensors, strict=True)
+    stored = model.perimeter_points_body.double().cpu().numpy()
+    if not np.allclose(stored, model.shape.perimeter_points_body, atol=1e-6):
+        raise CheckpointError(f"checkpoint {str(folder)!r}: the perimeter table in {WEIGHTS_FILE} differs from "
+                              f"the one in {CONFIG_FILE}.")
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    tmp = path.with_name(f".{path.name}.partial")
+    with open(tmp, "wb") as handle:
+        handle.write(data)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(tmp, path)
+
+
+def _finite(value: Any) -> Any:
+    """JSON-safe copy: numpy scalars/arrays to Python, NaN/inf to None."""
+    if isinstance(value, dict):
+        return {str(k): _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _finite(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
