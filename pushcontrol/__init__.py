@@ -1,1 +1,50 @@
-"""Placeholder package; filled by its issue."""
+"""pushcontrol: MPPI over learned pushing dynamics, tasks as data, and their costs.
+
+- :mod:`pushcontrol.mppi`: a batched PyTorch MPPI that knows nothing of pushing (:class:`MPPI`,
+  :class:`MPPIConfig`), with integer action dimensions handled by :mod:`pushcontrol.discrete`.
+- :mod:`pushcontrol.action_space`: bounds and integer dimensions (:class:`ActionSpace`,
+  :func:`push_action_space` for ``u = [p, phi, l]``).
+- :mod:`pushcontrol.tasks`: :class:`Task` files (TOML/JSON) and their registry (``forward``, ``rotate``,
+  ``obstacle``).
+- :mod:`pushcontrol.costs`: batched goal / obstacle / workspace costs and :class:`TaskCost`.
+- :mod:`pushcontrol.metrics`: the success metric :func:`pose_distance` (numpy or torch).
+- :mod:`pushcontrol.run`: the closed loop :func:`run_task` (MPPI + :class:`pushdata.sim.PushSim`).
+- :mod:`pushcontrol.analytic`: :class:`KinematicPushModel`, a hand-written push model (no data needed).
+"""
+
+from pushcontrol.action_space import ActionSpace, push_action_space
+from pushcontrol.analytic import KinematicPushModel
+from pushcontrol.costs import CostWeights, TaskCost
+from pushcontrol.errors import TaskError
+from pushcontrol.metrics import PoseError, angle_error, pose_distance, pose_error, position_error
+from pushcontrol.mppi import DISCRETE_STRATEGIES, MPPI, MPPIConfig
+from pushcontrol.run import RunConfig, RunResult, default_mppi_config, run_task
+from pushcontrol.tasks import Obstacle, Task, get_task, list_tasks, load_task, register_task, save_task
+
+__all__ = [
+    "ActionSpace",
+    "push_action_space",
+    "KinematicPushModel",
+    "RunConfig",
+    "RunResult",
+    "default_mppi_config",
+    "run_task",
+    "CostWeights",
+    "TaskCost",
+    "TaskError",
+    "PoseError",
+    "pose_distance",
+    "pose_error",
+    "position_error",
+    "angle_error",
+    "DISCRETE_STRATEGIES",
+    "MPPI",
+    "MPPIConfig",
+    "Obstacle",
+    "Task",
+    "get_task",
+    "list_tasks",
+    "load_task",
+    "register_task",
+    "save_task",
+]
