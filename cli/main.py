@@ -11,7 +11,7 @@ Examples::
 from __future__ import annotations
 
 import typer
-from pushctl import dataset_cmd, shape_cmd
+from pushctl import dataset_cmd, shape_cmd, zoo_cmd
 
 app = typer.Typer(
     name="pushctl",
@@ -22,6 +22,7 @@ app = typer.Typer(
 )
 app.add_typer(shape_cmd.app, name="shape")
 app.add_typer(dataset_cmd.app, name="dataset")
+app.add_typer(zoo_cmd.app, name="zoo")
 
 
 @app.callback()

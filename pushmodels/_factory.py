@@ -41,7 +41,7 @@ def create(
 
 
 def describe_models(pattern: str | None = None, shape: Shape | str = "U") -> list[dict[str, Any]]:
-    """One record per registered model (what ``pushctl model list`` shows).
+    """One record per registered model (what ``pushctl zoo list`` shows).
 
     Returns:
         ``[{"name", "summary", "default_epochs", "n_parameters" (for ``shape``), "config"}, ...]``.

@@ -195,7 +195,7 @@ def load_checkpoint(
         folder = folder.parent
     if not folder.is_dir():
         raise CheckpointError(f"no checkpoint folder at {str(folder)!r}; expected a folder with "
-                              f"{WEIGHTS_FILE} and {CONFIG_FILE} (written by `pushctl model train`).")
+                              f"{WEIGHTS_FILE} and {CONFIG_FILE} (written by `pushctl zoo train`).")
     meta = _read_meta(folder)
     shape = _read_shape(folder, meta)
     if expect_shape is not None and not shapes_match(shape, expect_shape):

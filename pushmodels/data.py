@@ -72,10 +72,19 @@ def split_by_trajectory(
     return np.sort(shuffled[n_val:]), np.sort(shuffled[:n_val])
 
 
-def dataset_info(dataset: Dataset) -> dict[str, object]:
-    """Provenance of a dataset for ``config.json``: path, SHA-256, schema version, sizes and seed."""
+def dataset_info(dataset: Dataset, checkpoint_dir: str | Path | None = None) -> dict[str, object]:
+    """Provenance of a dataset for ``config.json``: path, SHA-256, schema version, sizes and seed.
+
+    ``path_from_checkpoint`` (the dataset's path relative to ``checkpoint_dir``) lets a checkpoint find its
+    dataset again after the project is cloned or moved, as long as both move together.
+    """
+    import os
+
+    resolved = Path(dataset.path).resolve()
+    relative = os.path.relpath(resolved, Path(checkpoint_dir).resolve()) if checkpoint_dir is not None else None
     return {
-        "path": str(Path(dataset.path).resolve()),
+        "path": str(resolved),
+        "path_from_checkpoint": relative,
         "sha256": dataset.sha256,
         "schema_version": dataset.schema_version,
         "n_trajectories": int(dataset.n_trajectories),

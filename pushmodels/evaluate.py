@@ -108,7 +108,10 @@ def _resolve(
         if "path" not in recorded:
             raise CheckpointError(f"checkpoint {str(checkpoint.path)!r} does not record its training dataset; "
                                   "pass a dataset file to evaluate on.")
-        path = Path(recorded["path"])
+        candidates = [Path(recorded["path"])]
+        if recorded.get("path_from_checkpoint"):
+            candidates.insert(0, Path(checkpoint.path) / recorded["path_from_checkpoint"])
+        path = next((c for c in candidates if c.is_file()), candidates[-1])
         if not path.is_file():
             raise DatasetError(f"the training dataset {str(path)!r} of checkpoint {str(checkpoint.path)!r} is not "
                                "there any more; pass the dataset file to evaluate on.")

@@ -2,7 +2,7 @@
 
 Each zoo entry is an ordinary checkpoint folder (see :mod:`pushmodels.checkpoint`), named
 ``"<model>-<shape>"`` (``"deep-U"``, ``"baseline-M"``); they are produced with the training command, e.g.
-``pushctl model train deep datasets/U.h5 --out pushmodels/zoo/deep-U``.
+``pushctl zoo train deep datasets/U.h5 --out pushmodels/zoo/deep-U``.
 """
 
 from __future__ import annotations
@@ -66,7 +66,7 @@ def pretrained_path(name: str, *, root: str | Path | None = None) -> Path:
     """The folder of zoo checkpoint ``name``; unknown names raise :class:`CheckpointError` with suggestions."""
     entries = _entries(Path(root) if root is not None else ZOO_DIR)
     if name not in entries:
-        hint = "" if entries else (" The zoo is empty: train one with `pushctl model train` and write it to "
+        hint = "" if entries else (" The zoo is empty: train one with `pushctl zoo train` and write it to "
                                    f"{str(ZOO_DIR)!r}/<model>-<shape>.")
         raise CheckpointError(unknown_name_message("pretrained model", name, entries) + hint)
     return entries[name]

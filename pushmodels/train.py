@@ -262,7 +262,7 @@ def train(
         "n_train_transitions": len(train_arrays),
         "n_val_transitions": len(val_arrays),
     }
-    meta = checkpoint_meta(model, train=config.to_dict(), dataset=dataset_info(dataset), split=split,
+    meta = checkpoint_meta(model, train=config.to_dict(), dataset=dataset_info(dataset, out_dir), split=split,
                            metrics=metrics)
     title = f"{config.model} on {dataset.shape.name} ({len(train_arrays)} training transitions)"
     files = {

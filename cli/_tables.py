@@ -1,0 +1,28 @@
+"""Rendering of result tables for the terminal (rich), kept apart from the commands."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+
+def print_table(title: str, columns: Sequence[str], rows: Sequence[Sequence[Any]], *,
+                console: Console | None = None) -> None:
+    """Print rows under the given column headers; floats get 2-4 significant decimals."""
+    table = Table(title=title, header_style="bold")
+    for column in columns:
+        table.add_column(column, justify="right" if column not in ("name", "model", "shape", "task", "summary", "split") else "left")
+    for row in rows:
+        table.add_row(*(_cell(value) for value in row))
+    (console or Console(width=max(Console().width, 150))).print(table)
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.2f}" if abs(value) >= 1 else f"{value:.4f}"
+    return str(value)
