@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 
@@ -14,9 +15,9 @@ def print_table(title: str, columns: Sequence[str], rows: Sequence[Sequence[Any]
     """Print rows under the given column headers; floats get 2-4 significant decimals."""
     table = Table(title=title, header_style="bold")
     for column in columns:
-        table.add_column(column, justify="right" if column not in ("name", "model", "shape", "task", "summary", "split") else "left")
+        table.add_column(escape(column), justify="right" if column not in ("name", "model", "shape", "task", "summary", "split") else "left")
     for row in rows:
-        table.add_row(*(_cell(value) for value in row))
+        table.add_row(*(escape(_cell(value)) for value in row))
     (console or Console(width=max(Console().width, 150))).print(table)
 
 
