@@ -15,7 +15,8 @@ def print_table(title: str, columns: Sequence[str], rows: Sequence[Sequence[Any]
     """Print rows under the given column headers; floats get 2-4 significant decimals."""
     table = Table(title=title, header_style="bold")
     for column in columns:
-        table.add_column(escape(column), justify="right" if column not in ("name", "model", "shape", "task", "summary", "split") else "left")
+        text_column = column in ("name", "model", "shape", "task", "summary", "split")
+        table.add_column(escape(column), justify="left" if text_column else "right")
     for row in rows:
         table.add_row(*(escape(_cell(value)) for value in row))
     (console or Console(width=max(Console().width, 150))).print(table)

@@ -16,7 +16,6 @@ import json
 from pathlib import Path
 
 import typer
-
 from pushctl._errors import user_errors
 from pushctl._tables import print_table
 

@@ -8,9 +8,9 @@ data does not depend on the backend or the number of workers.
 from __future__ import annotations
 
 import multiprocessing as mp
+from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
-from collections.abc import Iterator, Sequence
 from typing import Any
 
 from pushdata.errors import ConfigError, MissingDependencyError, SimulationError
@@ -116,7 +116,7 @@ def _run_ray(shape: Shape, config: Any, sim_config: Any, indices: list[int],
         def collect(self, index: int, config_dict: dict[str, Any]) -> TrajectoryRecord:
             return _worker_collect((index, config_dict))
 
-    actors = [_SimActor.remote(shape.to_dict(), sim_config.to_dict())
+    actors = [_SimActor.remote(shape.to_dict(), sim_config.to_dict())  # type: ignore[attr-defined]
               for _ in range(min(config.workers, len(indices)))]
     config_dict = config.to_dict()
     try:

@@ -26,15 +26,17 @@ def plot_shape(shape: Shape, out: str | Path, *, label_every: int = 1, dpi: int 
     closed = np.vstack([shape.polygon_body, shape.polygon_body[:1]]) * mm
     ax.fill(closed[:, 0], closed[:, 1], color="#c9d7ea", zorder=0)
     ax.plot(closed[:, 0], closed[:, 1], color="#1f3b63", lw=1.5)
-    ax.scatter(*(shape.cloud_body * mm).T, s=4, color="grey", label="body cloud", zorder=1)
+    cloud = shape.cloud_body * mm
+    ax.scatter(cloud[:, 0], cloud[:, 1], s=4, color="grey", label="body cloud", zorder=1)
     points, normals = shape.perimeter_points_body * mm, shape.perimeter_normals_body
     reach = shape.reachable
     arrow = 0.06 * float(shape.extent.max()) * mm
     ax.quiver(points[reach, 0], points[reach, 1], normals[reach, 0], normals[reach, 1], color="#2a7f3f",
               angles="xy", scale_units="xy", scale=1 / arrow, width=0.003, label="outward normal")
-    ax.scatter(*points[reach].T, s=12, color="#2a7f3f", zorder=3, label="reachable point")
+    ax.scatter(points[reach, 0], points[reach, 1], s=12, color="#2a7f3f", zorder=3, label="reachable point")
     if (~reach).any():
-        ax.scatter(*points[~reach].T, s=30, marker="x", color="red", zorder=3, label="unreachable point")
+        ax.scatter(points[~reach, 0], points[~reach, 1], s=30, marker="x", color="red", zorder=3,
+                   label="unreachable point")
     for index in range(0, len(points), max(1, label_every)):
         offset = normals[index] * arrow * 1.5
         ax.annotate(str(index), points[index] + offset, fontsize=6, ha="center", va="center")

@@ -50,7 +50,7 @@ __all__ = [
 FORMAT_NAME = "pushdata"
 SCHEMA_VERSION = "1.0.0"
 STATUS_OK = "ok"
-FAILURE_REASONS = ("off_table", "out_of_workspace", "tipped", "ik_failed", "approach_collision")
+FAILURE_REASONS = ("off_table", "out_of_workspace", "tipped", "ik_failed", "approach_collision", "obstacle_collision")
 """Why a trajectory ended early (the ``reason`` of :class:`~pushdata.errors.SimulationError`)."""
 STATUS_VALUES = (STATUS_OK, *FAILURE_REASONS)
 STATUS_DTYPE = "S24"

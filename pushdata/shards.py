@@ -137,7 +137,7 @@ def build_dataset(
 
 
 def _write_manifest(folder: Path, shape: Shape, config: Any, sim_config: Any, paths: Sequence[Path]) -> Path:
-    shards = []
+    shards: list[dict[str, Any]] = []
     for path in paths:
         ds = Dataset(path, validate=False)
         shards.append({"file": path.name, "trajectories": ds.n_trajectories, "transitions": ds.n_transitions,

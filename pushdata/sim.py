@@ -29,6 +29,15 @@ How a push ``u`` is executed (:meth:`PushSim.push`):
    fails with ``off_table``, one tilted by more than ``max_tilt`` with ``tipped``, one outside the
    workspace box with ``out_of_workspace``; after these the simulator must be ``reset`` or ``set_state``.
 
+**Obstacles** (:meth:`PushSim.add_obstacle`, :mod:`pushdata.obstacles`) are static boxes standing on the
+table: the object collides with them physically (a push into a box stops the object at the box, or turns it
+along it). The rod must not touch them: a push whose rod path (stand-off point to end, widened by the rod
+radius) meets an obstacle taller than the rod's lower end is refused *before anything moves* with the failure
+``obstacle_collision`` (the state is unchanged, like ``approach_collision``). Obstacles stay through
+:meth:`~PushSim.reset` and :meth:`~PushSim.set_state` until :meth:`~PushSim.clear_obstacles`; the object may
+not be placed overlapping one (``ConfigError``), and adding a box over the object's current pose makes the
+next push fail with ``obstacle_collision`` until the object is placed anew.
+
 Object-table friction is, by default, the exact Coulomb friction of a uniform pressure over the footprint
 (:class:`~pushdata.body.SupportFriction`), because PyBullet's own friction depends on the object's heading
 (``SimConfig.friction_model``). The vertical rod's tip reaches the push height between about
@@ -56,12 +65,13 @@ from pushdata.body import SupportFriction, create_object_body, create_table
 from pushdata.config import SimConfig
 from pushdata.errors import ConfigError, SimulationError
 from pushdata.geometry import body_to_world, rotation_matrix, wrap_angle
+from pushdata.obstacles import BoxObstacle, create_obstacle_body, max_obstacle_height
 from pushdata.panda import FINGERTIP_IN_HAND, ROD_TOP_IN_HAND, PandaArm, TrapezoidProfile
 from pushdata.shapes import Shape
 
 __all__ = ["FAILURE_REASONS", "REACH_M", "PushResult", "SimStats", "PushSim"]
 
-FAILURE_REASONS = ("off_table", "out_of_workspace", "tipped", "ik_failed", "approach_collision")
+FAILURE_REASONS = ("off_table", "out_of_workspace", "tipped", "ik_failed", "approach_collision", "obstacle_collision")
 """Values of :attr:`SimulationError.reason` raised by :meth:`PushSim.push`."""
 
 REACH_M = (0.27, 0.80)
@@ -71,6 +81,8 @@ reaches the push height (measured with the default rod; outside, pushes fail wit
 _FINGER_CLEARANCE = 0.005  # m the closed fingertips must stay above the object's top while pushing
 _APPROACH_TOLERANCE = 1e-6  # m of overlap tolerated between the rod at stand-off and the object
 _PARKING_HEIGHT = 5.0  # m above the table where the object waits while contact caches are emptied
+_OVERLAP_TOLERANCE = 1e-3  # m an object may overlap an obstacle when placed (a pose measured pressed against it)
+_RANDOM_START_TRIES = 1000  # random start poses drawn before giving up on one clear of the obstacles
 
 
 @dataclass(frozen=True)
@@ -165,6 +177,7 @@ class PushSim:
         self._friction = (SupportFriction(shape, c, self._object, mu=shape.friction * cfg.table_friction,
                                           gravity=cfg.gravity, time_step=cfg.time_step,
                                           n_samples=cfg.friction_samples) if own_friction else None)
+        self._obstacles: list[BoxObstacle] = []
         self._rng = np.random.default_rng()
         self._state = np.array([*np.add(cfg.start_low, cfg.start_high) / 2.0, 0.0])
         self._failure: str | None = None
@@ -207,8 +220,14 @@ class PushSim:
         if "state" in options:
             state = self._checked_state(options["state"])
         else:
-            xy = self._rng.uniform(self.config.start_low, self.config.start_high)
-            state = np.array([xy[0], xy[1], wrap_angle(self._rng.uniform(-math.pi, math.pi))])
+            for _ in range(_RANDOM_START_TRIES):
+                xy = self._rng.uniform(self.config.start_low, self.config.start_high)
+                state = np.array([xy[0], xy[1], wrap_angle(self._rng.uniform(-math.pi, math.pi))])
+                if self._overlapped_obstacle(state) is None:
+                    break
+            else:
+                raise ConfigError(f"no random start pose in {self.config.start_low}..{self.config.start_high} "
+                                  f"clears the {len(self._obstacles)} obstacles; remove some or pass a state.")
         self.set_state(state)
         return self.get_state(), {"seed": seed}
 
@@ -230,11 +249,81 @@ class PushSim:
         return self._state.copy()
 
     def set_state(self, state: Any) -> None:
-        """Place the object flat and at rest at ``[x, y, theta]`` and send the arm home."""
-        self._state = self._checked_state(state)
+        """Place the object flat and at rest at ``[x, y, theta]`` and send the arm home.
+
+        Raises:
+            ConfigError: the state is malformed, outside the workspace, or overlaps an obstacle (by more
+                than 1 mm).
+        """
+        checked = self._checked_state(state)
+        hit = self._overlapped_obstacle(checked)
+        if hit is not None:
+            raise ConfigError(f"state {checked.tolist()!r} puts the object inside obstacle {hit} "
+                              f"{self._obstacles[hit].to_dict()}; place it elsewhere or clear_obstacles().")
+        self._state = checked
         self._failure = None
         self._forget_contacts()
         self._place(self._state)
+
+    # ------------------------------------------------------------------ obstacles
+    @property
+    def obstacles(self) -> tuple[BoxObstacle, ...]:
+        """The static boxes on the table, in the order they were added."""
+        return tuple(self._obstacles)
+
+    def add_obstacle(self, centre_xy: Any, size_xy: Any, yaw: float = 0.0, height: float = 0.05) -> BoxObstacle:
+        """Put a static box on the table (see the module docstring for how pushes treat it).
+
+        Args:
+            centre_xy: ``(x, y)`` of the box centre, world frame (m).
+            size_xy: ``(sx, sy)`` side lengths along the box's own axes (m), each in ``(0, 1]``.
+            yaw: rotation of the box about ``z`` (rad).
+            height: box height (m); at most the fingertips' height during a push minus 5 mm (about 0.10 m
+                with the default rod).
+
+        Returns:
+            The :class:`~pushdata.obstacles.BoxObstacle` with its PyBullet ``body_id``.
+
+        Raises:
+            ConfigError: bad values (see :meth:`BoxObstacle.checked`).
+        """
+        protrusion = ROD_TOP_IN_HAND + self.config.pusher_length - FINGERTIP_IN_HAND
+        record = BoxObstacle.checked(centre_xy, size_xy, yaw, height,
+                                     max_obstacle_height(self.config.pusher_height, protrusion))
+        body = create_obstacle_body(self._client, record)
+        obstacle = BoxObstacle(record.centre, record.size, record.yaw, record.height, body)
+        self._obstacles.append(obstacle)
+        if self._overlapped_obstacle(self._state) is not None:
+            self._failure = "obstacle_collision"  # the object sits inside the new box: it must be placed anew
+        return obstacle
+
+    def clear_obstacles(self) -> None:
+        """Remove every obstacle from the simulator."""
+        for obstacle in self._obstacles:
+            self._p.removeBody(obstacle.body_id, physicsClientId=self._client)
+        self._obstacles = []
+        if self._failure == "obstacle_collision":
+            self._failure = None
+
+    def _overlapped_obstacle(self, state: np.ndarray) -> int | None:
+        """Index of the first obstacle the footprint at ``state`` overlaps by more than the tolerance."""
+        if not self._obstacles:
+            return None
+        core = Polygon(body_to_world(self.shape.polygon_body, state)).buffer(-_OVERLAP_TOLERANCE)
+        for i, obstacle in enumerate(self._obstacles):
+            if core.intersects(obstacle.footprint()):
+                return i
+        return None
+
+    def _check_rod_path(self, rod_start: np.ndarray, rod_end: np.ndarray) -> None:
+        radius = float(self.shape.pusher_radius)
+        for i, obstacle in enumerate(self._obstacles):
+            if obstacle.height > self.config.pusher_height and obstacle.blocks_segment(rod_start, rod_end, radius):
+                raise SimulationError(
+                    "obstacle_collision",
+                    f"the rod's path {np.round(rod_start, 4).tolist()} -> {np.round(rod_end, 4).tolist()} hits "
+                    f"obstacle {i} {obstacle.to_dict()}; choose another p, phi or a shorter l.",
+                )
 
     def observe_cloud(self, state: Any) -> np.ndarray:
         """The shape's body-frame cloud moved to ``state``: world-frame points ``(N, 2)`` (m)."""
@@ -249,9 +338,9 @@ class PushSim:
 
         Raises:
             ActionError: the action is malformed or outside ``action_bounds``.
-            SimulationError: with ``reason`` in :data:`FAILURE_REASONS`. ``ik_failed`` and
-                ``approach_collision`` leave the state unchanged; after the others call :meth:`reset` or
-                :meth:`set_state`.
+            SimulationError: with ``reason`` in :data:`FAILURE_REASONS`. ``ik_failed``,
+                ``approach_collision`` and ``obstacle_collision`` (the rod's path meets an obstacle) leave the
+                state unchanged; after the others call :meth:`reset` or :meth:`set_state`.
         """
         wall_start = time.perf_counter()
         try:
@@ -267,9 +356,9 @@ class PushSim:
     def _push(self, action: Any) -> PushResult:
         p_index, phi, length = validate_action(self.shape, action, self.action_bounds)
         if self._failure is not None:
-            raise SimulationError(
-                self._failure, f"the last push failed ({self._failure}); call reset() or set_state() first."
-            )
+            why = ("an obstacle was added over the object" if self._failure == "obstacle_collision"
+                   else f"the last push failed ({self._failure})")
+            raise SimulationError(self._failure, f"{why}; call reset() or set_state() first.")
         cfg, radius = self.config, float(self.shape.pusher_radius)
         state_before = self._state.copy()
         executed = np.array([float(p_index), phi, length])
@@ -280,6 +369,7 @@ class PushSim:
                                                                      / cfg.ik_waypoint_spacing) + 1))
         rod_start = line_origin + s_values[0] * direction
         self._check_standoff(rod_start, state_before)
+        self._check_rod_path(rod_start, line_origin + length * direction)
         q_waypoints = self._solve_line(line_origin, direction, s_values)
         self._forget_contacts()
         self._place(state_before, q_waypoints[0])

@@ -59,7 +59,8 @@ def main() -> None:
         rates: dict[tuple[str, int], float] = {}
         for backend in args.backends:
             for workers in (1, 2):
-                seconds, n = run_build(args.shape, args.trajectories, workers, backend, folder / f"{backend}{workers}.h5")
+                out = folder / f"{backend}{workers}.h5"
+                seconds, n = run_build(args.shape, args.trajectories, workers, backend, out)
                 rates[(backend, workers)] = n / seconds
                 print(f"{backend:>5} backend, {workers} worker(s): {n} transitions in {seconds:.1f} s = "
                       f"{n / seconds:.1f} transitions/s", flush=True)

@@ -120,8 +120,22 @@ def test_kill_mid_build_then_resume_gives_the_uninterrupted_data(tmp_path: Path)
 
 @pytest.mark.slow
 def test_ray_backend_gives_the_same_data(tmp_path: Path) -> None:
-    pytest.importorskip("ray")
     config = CollectConfig(trajectories=4, steps=3, seed=21, workers=2)
     with_ray = build_dataset(SHAPE, tmp_path / "ray.h5", config, backend="ray")
     local = build_dataset(SHAPE, tmp_path / "local.h5", CollectConfig(trajectories=4, steps=3, seed=21, workers=1))
     _assert_same(with_ray, local)
+
+
+def test_ray_backend_without_ray_names_the_install_command() -> None:
+    code = (
+        "import sys; sys.modules['ray'] = None\n"
+        "from pushdata import get_shape\n"
+        "from pushdata.collect import CollectConfig, collect\n"
+        "from pushdata.errors import MissingDependencyError\n"
+        "try:\n"
+        "    list(collect(get_shape('U'), CollectConfig(trajectories=1, steps=1), backend='ray'))\n"
+        "except MissingDependencyError as exc:\n"
+        "    print(exc)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert "pip install 'pushctl[ray]'" in out
