@@ -90,3 +90,15 @@ def test_upgrade_old_file() -> None:
 def test_bad_option_values_exit_non_zero() -> None:
     result = runner.invoke(app, ["dataset", "build", "--shape", "U", "--trajectories", "0"])
     assert "trajectories must be an integer >= 1" in _one_error_line(result)
+
+
+def test_build_several_shapes_in_one_call_with_a_shapes_folder() -> None:
+    folder = Path("my_shapes")
+    folder.mkdir()
+    (folder / "tee.json").write_text(json.dumps({"vertices": [[0, 0], [40, 0], [40, 80], [80, 80], [80, 110],
+                                                              [-40, 110], [-40, 80], [0, 80]], "units": "mm"}))
+    result = runner.invoke(app, ["dataset", "build", "--shape", "U", "--shape", str(folder), "--trajectories", "2",
+                                 "--steps", "2", "--workers", "1", "--out", "multi"])
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in Path("multi").iterdir()) == ["U.h5", "tee.h5"]
+    assert "wrote multi/tee.h5: 2 trajectories" in result.stdout
