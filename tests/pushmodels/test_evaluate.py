@@ -80,6 +80,7 @@ def test_evaluate_when_the_training_file_is_gone(deep_checkpoint: Path, tmp_path
     copy = Path(shutil.copytree(deep_checkpoint, tmp_path / "moved"))
     meta = json.loads((copy / "config.json").read_text())
     meta["dataset"]["path"] = str(tmp_path / "gone.h5")
+    meta["dataset"]["path_from_checkpoint"] = "../gone.h5"
     (copy / "config.json").write_text(json.dumps(meta))
     with pytest.raises(DatasetError, match="not there any more; pass the dataset"):
         pushmodels.evaluate(copy)
@@ -97,3 +98,22 @@ def test_compare_puts_checkpoints_in_one_table_and_plot(trained: dict, tmp_path:
     assert comparison.plot_path is not None and comparison.plot_path.read_bytes()[:4] == b"\x89PNG"
     with pytest.raises(pushmodels.CheckpointError, match="at least one"):
         pushmodels.compare([])
+
+
+def test_checkpoint_finds_its_dataset_after_the_project_moves(deep_checkpoint: Path, tmp_path: Path) -> None:
+    import json
+    import shutil
+
+    meta = json.loads((deep_checkpoint / "config.json").read_text())
+    dataset = deep_checkpoint / meta["dataset"]["path_from_checkpoint"]
+    moved = tmp_path / "moved_project"
+    (moved / "checkpoints").mkdir(parents=True)
+    copy = Path(shutil.copytree(deep_checkpoint, moved / "checkpoints" / deep_checkpoint.name))
+    target = (copy / meta["dataset"]["path_from_checkpoint"]).resolve()
+    assert tmp_path in target.parents, "the test tree must hold the moved dataset"
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copy(dataset, target)
+    meta["dataset"]["path"] = "/nonexistent/original/location.h5"
+    (copy / "config.json").write_text(json.dumps(meta))
+    report = pushmodels.evaluate(copy)
+    assert report.split == "validation" and report.n_transitions > 0

@@ -50,7 +50,7 @@ def test_unreadable_zoo_entry_is_listed_with_an_error(zoo: Path) -> None:
 
 def test_empty_zoo_says_how_to_fill_it(tmp_path: Path) -> None:
     assert pushmodels.list_pretrained(root=tmp_path / "none") == []
-    with pytest.raises(CheckpointError, match="zoo is empty.*pushctl model train"):
+    with pytest.raises(CheckpointError, match="zoo is empty.*pushctl zoo train"):
         pushmodels.load_pretrained("deep-U", root=tmp_path / "none")
 
 
