@@ -1,7 +1,7 @@
 """Seeded collection of random pushing trajectories, on one or several local worker processes.
 
-Trajectory ``i`` of a build with seed ``s`` draws everything (start pose and actions) from a generator
-seeded by ``SeedSequence([s, i])``, and every trajectory starts from a fully reset simulator, so the data
+Trajectory ``i`` of a build with seed ``s`` draws its start pose from ``SeedSequence([s, i])`` and its
+actions from the independent stream ``SeedSequence([s, i, 1])``, and every trajectory starts from a fully reset simulator, so the data
 does not depend on how trajectories are split across workers.
 
 Actions are sampled uniformly: ``p`` over the reachable perimeter points, ``phi`` over
@@ -30,7 +30,7 @@ _REACH_M = (0.29, 0.78)
 """Radial distances (m) from the Panda's base axis that the sampler keeps the rod within (a little inside
 ``pushdata.sim.REACH_M``, so sampled pushes do not fail with ``ik_failed``)."""
 
-__all__ = ["CollectConfig", "trajectory_seed", "sample_action", "collect_trajectory", "collect"]
+__all__ = ["CollectConfig", "trajectory_seed", "action_generator", "sample_action", "collect_trajectory", "collect"]
 
 
 @dataclass(frozen=True)
@@ -65,14 +65,27 @@ class CollectConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> CollectConfig:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict`; unknown keys raise :class:`ConfigError` listing the valid ones."""
+        known = set(cls.__dataclass_fields__)
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(f"unknown collection options {unknown}; valid: {sorted(known)}.")
         return cls(**data)
 
 
 def trajectory_seed(seed: int, index: int) -> int:
-    """The 63-bit seed of trajectory ``index`` in a build with ``seed`` (stored in the dataset)."""
+    """The 63-bit seed of trajectory ``index`` in a build with ``seed`` (stored in the dataset).
+
+    The start pose is drawn by ``sim.reset(seed=trajectory_seed(...))``; the actions come from a separate
+    stream, :func:`action_generator`, so that pose and first action are independent.
+    """
     return int(np.random.SeedSequence([int(seed), int(index)]).generate_state(2, np.uint32).view(np.uint64)[0]
                >> np.uint64(1))
+
+
+def action_generator(seed: int, index: int) -> np.random.Generator:
+    """The generator of trajectory ``index``'s actions: ``SeedSequence([seed, index, 1])``."""
+    return np.random.default_rng(np.random.SeedSequence([int(seed), int(index), 1]))
 
 
 def sample_action(shape: Shape, state: np.ndarray, sim_config: Any, rng: np.random.Generator,
@@ -110,7 +123,7 @@ def collect_trajectory(sim: Any, index: int, config: CollectConfig) -> Trajector
     reason becomes the trajectory's status.
     """
     seed = trajectory_seed(config.seed, index)
-    rng = np.random.default_rng(seed)
+    rng = action_generator(config.seed, index)  # not the reset's stream: pose and actions stay independent
     state, _ = sim.reset(seed=seed)
     states, actions, status = [np.asarray(state, float)], [], STATUS_OK
     for _ in range(config.steps):

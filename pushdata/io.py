@@ -147,11 +147,19 @@ def write_dataset(
             f.flush()
         with open(tmp_name, "rb") as handle:
             os.fsync(handle.fileno())
+        make_readable(tmp_name)
         os.replace(tmp_name, path)
     finally:
         if os.path.exists(tmp_name):
             os.unlink(tmp_name)
     return path
+
+
+def make_readable(path: str | Path) -> None:
+    """Give a file made by ``mkstemp`` (mode 0600) the permissions of an ordinary new file (0666 & ~umask)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, 0o666 & ~umask)
 
 
 def _concatenate(trajectories: Sequence[TrajectoryRecord]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -220,7 +228,7 @@ class Dataset:
                 self._read(f)
         except PushctlError:
             raise
-        except (OSError, KeyError, ValueError, TypeError, json.JSONDecodeError) as exc:
+        except (OSError, KeyError, ValueError, TypeError, AttributeError, json.JSONDecodeError) as exc:
             raise DatasetError(
                 f"{str(self.path)!r} is truncated, corrupt or not a pushdata file ({type(exc).__name__}: {exc}); "
                 "rebuild it with `pushctl dataset build`."
@@ -291,7 +299,7 @@ class Dataset:
         try:
             with h5py.File(self.path, "r") as f:
                 return f[name][()]
-        except (OSError, KeyError, ValueError) as exc:
+        except (OSError, KeyError, ValueError, TypeError, AttributeError) as exc:
             raise DatasetError(f"{str(self.path)!r}: cannot read /{name} ({exc}); the file is damaged, rebuild it "
                                "with `pushctl dataset build`.") from exc
 

@@ -25,7 +25,7 @@ import numpy as np
 
 from pushdata import schema as S
 from pushdata.errors import ConfigError, DatasetError
-from pushdata.io import Dataset, TrajectoryRecord, Transitions, write_dataset
+from pushdata.io import Dataset, TrajectoryRecord, Transitions, make_readable, write_dataset
 from pushdata.shapes import Shape
 
 __all__ = ["MANIFEST_NAME", "shard_name", "build_dataset", "merge_datasets", "ShardedDataset", "records_of",
@@ -152,6 +152,7 @@ def _write_manifest(folder: Path, shape: Shape, config: Any, sim_config: Any, pa
     fd, tmp = tempfile.mkstemp(prefix=".manifest.", dir=folder)
     with os.fdopen(fd, "w") as handle:
         json.dump(manifest, handle, indent=2)
+    make_readable(tmp)
     os.replace(tmp, target)
     return target
 

@@ -53,7 +53,9 @@ def _structure_problems(ds: Dataset) -> list[str]:
         out.append(f"/actions must be (n, 3) float64, got {actions_shape} {ds.actions_dtype}")
         return out
     n_states, n_actions = states_shape[0], actions_shape[0]
-    if offsets.ndim != 1 or len(offsets) < 1 or offsets[0] != 0:
+    if offsets.dtype.kind not in "iu":
+        out.append(f"/trajectories/state_offsets must be integers, got {offsets.dtype}")
+    elif offsets.ndim != 1 or len(offsets) < 1 or offsets[0] != 0:
         out.append("/trajectories/state_offsets must start at 0")
     elif (np.diff(offsets) < 1).any():
         out.append("/trajectories/state_offsets must increase by at least 1 per trajectory")

@@ -18,8 +18,13 @@ SHAPE = get_shape("L")
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
+_ROOT = Path(tempfile.mkdtemp(prefix="pushctl-fuzz-"))
+
+
 def _tmp() -> Path:
-    return Path(tempfile.mkdtemp()) / "d.h5"
+    """A fresh file path under one folder per session (hypothesis examples cannot take tmp_path)."""
+    folder = Path(tempfile.mkdtemp(dir=_ROOT))
+    return folder / "d.h5"
 
 
 @SETTINGS
@@ -100,3 +105,9 @@ def test_hand_edits_give_our_error_or_a_problem_list(target: str, kind: str, see
         return
     # a few edits are harmless (a palindromic array scrambled "backwards"): then the file must still load
     load(path)
+
+
+def teardown_module() -> None:
+    import shutil
+
+    shutil.rmtree(_ROOT, ignore_errors=True)

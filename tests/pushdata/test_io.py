@@ -179,3 +179,42 @@ def test_metadata_is_self_describing(tmp_path: Path) -> None:
         assert json.loads(f.attrs["shape"])["name"] == "U"
         assert json.loads(f.attrs["sim_config"]) == json.loads(json.dumps(BOUNDS))
         assert f.attrs["command"] == "pushctl dataset build --shape U"
+
+
+def test_new_files_are_readable_by_others(tmp_path: Path) -> None:
+    import os
+    import stat
+
+    umask = os.umask(0o022)
+    try:
+        mode = stat.S_IMODE(_write(tmp_path / "d.h5").stat().st_mode)
+    finally:
+        os.umask(umask)
+    assert mode == 0o644
+
+
+@pytest.mark.parametrize("damage", ["states_is_a_group", "float_offsets"])
+def test_structural_damage_gives_our_error(tmp_path: Path, damage: str) -> None:
+    path = _write(tmp_path / "d.h5")
+    with h5py.File(path, "a") as f:
+        if damage == "states_is_a_group":
+            del f[S.STATES]
+            f.create_group(S.STATES)
+        else:
+            offsets = f["trajectories/state_offsets"][()]
+            del f["trajectories/state_offsets"]
+            f["trajectories/state_offsets"] = offsets.astype(float)
+    with pytest.raises(DatasetError):
+        load(path)
+
+
+def test_transition_rows_line_up_with_the_written_records(tmp_path: Path) -> None:
+    records = _records()
+    t = load(_write(tmp_path / "d.h5", records)).transitions()
+    expected = [(r.index, i, r.states[i], r.actions[i], r.states[i + 1]) for r in records for i in range(len(r.actions))]
+    assert len(t) == len(expected)
+    for row, (traj, step, state, action, next_state) in enumerate(expected):
+        assert (t.trajectory[row], t.step[row]) == (traj, step)
+        np.testing.assert_array_equal(t.state[row], state)
+        np.testing.assert_array_equal(t.action[row], action)
+        np.testing.assert_array_equal(t.next_state[row], next_state)
