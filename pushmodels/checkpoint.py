@@ -147,8 +147,9 @@ def save_checkpoint(
 ) -> Path:
     """Write a checkpoint folder: weights, ``extra_files`` (e.g. history.csv, loss.png), then ``config.json``.
 
-    Each file is written under a temporary name and moved into place; ``config.json`` comes last, so a
-    folder with a ``config.json`` is complete.
+    Every file is first written under a temporary name; only then is the old ``config.json`` removed and
+    the new files moved into place, ``config.json`` last. A folder with a ``config.json`` is therefore
+    always complete and consistent, and a failure while writing leaves an existing checkpoint untouched.
 
     Args:
         model: the model to save (its buffers hold the shape tables and the normalisation).
@@ -169,10 +170,11 @@ def save_checkpoint(
         text = json.dumps(_finite(meta), indent=2, allow_nan=False)
     except (TypeError, ValueError) as exc:
         raise CheckpointError(f"checkpoint description is not plain JSON ({exc}).") from exc
-    _write_atomic(out / WEIGHTS_FILE, weights)
-    for name, data in (extra_files or {}).items():
-        _write_atomic(out / name, data)
-    _write_atomic(out / CONFIG_FILE, (text + "\n").encode())
+    files = {WEIGHTS_FILE: weights, **(extra_files or {}), CONFIG_FILE: (text + "\n").encode()}
+    staged = {name: _stage(out / name, data) for name, data in files.items()}  # the slow part, nothing replaced
+    (out / CONFIG_FILE).unlink(missing_ok=True)  # from here until the last rename the folder reads as incomplete
+    for name, tmp in staged.items():  # CONFIG_FILE is last: a folder with a config.json is complete
+        os.replace(tmp, out / name)
     return out
 
 
@@ -293,13 +295,14 @@ def _load_weights(folder: Path, meta: dict[str, Any], model: DynamicsModel) -> N
                               f"the one in {CONFIG_FILE}.")
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
+def _stage(path: Path, data: bytes) -> Path:
+    """Write ``data`` durably beside ``path`` under a temporary name; return that name."""
     tmp = path.with_name(f".{path.name}.partial")
     with open(tmp, "wb") as handle:
         handle.write(data)
         handle.flush()
         os.fsync(handle.fileno())
-    os.replace(tmp, path)
+    return tmp
 
 
 def _finite(value: Any) -> Any:

@@ -47,7 +47,9 @@ class TransitionStream(IterableDataset):
         self.shard_paths = [ds.path for ds in getattr(opened, "shards", [opened])]
         self.batch_size, self.clouds, self.shuffle, self.seed = batch_size, clouds, shuffle, seed
         self.epoch = 0
+        shards = getattr(opened, "shards", [opened])
         self.n_transitions = opened.n_transitions
+        self.n_batches = sum(-(-ds.n_transitions // batch_size) for ds in shards)
 
     def set_epoch(self, epoch: int) -> None:
         """Change the shuffle of the next pass (like ``DistributedSampler.set_epoch``)."""
@@ -73,5 +75,5 @@ class TransitionStream(IterableDataset):
                 yield out
 
     def __len__(self) -> int:
-        """Number of transitions (not batches) in one pass."""
-        return int(self.n_transitions)
+        """Number of batches in one pass (what ``len(DataLoader(stream, batch_size=None))`` reports)."""
+        return int(self.n_batches)

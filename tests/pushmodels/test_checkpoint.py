@@ -138,3 +138,16 @@ def test_newer_format_and_unknown_model_are_refused(copy_of: Path) -> None:
     (copy_of / "config.json").write_text(json.dumps(meta))
     with pytest.raises(CheckpointError, match="Did you mean 'deep'"):
         load_checkpoint(copy_of)
+
+
+def test_a_failed_overwrite_keeps_the_old_checkpoint(copy_of: Path) -> None:
+    old = load_checkpoint(copy_of)
+    before = (copy_of / "model.safetensors").read_bytes()
+    other = pushmodels.create("deep", old.shape)
+    with pytest.raises(TypeError):  # a broken extra file fails while staging, before anything is replaced
+        save_checkpoint(other, copy_of, old.meta, extra_files={"history.csv": None}, overwrite=True)  # type: ignore[dict-item]
+    assert (copy_of / "model.safetensors").read_bytes() == before
+    reloaded = load_checkpoint(copy_of)
+    state = torch.zeros(1, 3, dtype=torch.float64)
+    action = torch.tensor([[float(old.shape.reachable_indices[0]), 0.0, 0.05]], dtype=torch.float64)
+    torch.testing.assert_close(reloaded.model(state, action), old.model(state, action))

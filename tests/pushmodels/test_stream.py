@@ -34,7 +34,8 @@ def _rows(batches: list[dict[str, torch.Tensor]]) -> list[tuple[int, int]]:
 def test_stream_yields_every_transition_once(tmp_path: Path) -> None:
     stream = TransitionStream(_shards(tmp_path / "s"), batch_size=7, shuffle=True, seed=1, clouds=True)
     batches = list(stream)
-    assert len(stream) == 60 and _rows(batches) == [(t, s) for t in range(12) for s in range(5)]
+    assert len(stream) == len(batches) == 3 * 3 and stream.n_transitions == 60  # 20 rows per shard, batches of 7
+    assert _rows(batches) == [(t, s) for t in range(12) for s in range(5)]
     assert batches[0]["cloud"].shape[1:] == (64, 2) and batches[0]["state"].dtype == torch.float64
     stream.set_epoch(1)
     assert [b["trajectory"].tolist() for b in stream] != [b["trajectory"].tolist() for b in batches]
