@@ -96,7 +96,7 @@ def build_dataset(
         sim_config: the :class:`~pushdata.config.SimConfig` (defaults when None).
         shard_size: trajectories per shard (default :data:`DEFAULT_SHARD_SIZE`).
         backend, address: where to collect (see :func:`pushdata.backends.run_trajectories`).
-        progress: called with each trajectory as it finishes (also for resumed shards' skipped work: no).
+        progress: called with each newly collected trajectory (not for shards found complete on disk).
         command: the shell command, stored in the files.
         overwrite: for a ``.h5`` output, replace an existing file once the new one is complete.
     """

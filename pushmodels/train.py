@@ -217,8 +217,8 @@ def train(
         CheckpointError: ``out_dir`` is not empty.
         ConfigError: a bad device or model option.
     """
+    dataset = load_dataset(dataset_path)  # a missing or bad dataset fails before any folder is made
     prepare_out_dir(out_dir, overwrite=overwrite)
-    dataset = load_dataset(dataset_path)
     arrays = read_transitions(dataset)
     train_ids, val_ids = split_by_trajectory(arrays.trajectory, config.val_fraction, config.split_seed)
     train_arrays, val_arrays = arrays.select(train_ids), arrays.select(val_ids)
