@@ -11,7 +11,7 @@ Examples::
 from __future__ import annotations
 
 import typer
-from pushctl import dataset_cmd, shape_cmd, zoo_cmd
+from pushctl import control_cmd, dataset_cmd, shape_cmd, zoo_cmd
 
 app = typer.Typer(
     name="pushctl",
@@ -23,6 +23,9 @@ app = typer.Typer(
 app.add_typer(shape_cmd.app, name="shape")
 app.add_typer(dataset_cmd.app, name="dataset")
 app.add_typer(zoo_cmd.app, name="zoo")
+app.add_typer(control_cmd.app, name="control")
+app.command("reproduce", help="Reproduce the paper's Tables I-III (alias of `pushctl control bench`).")(
+    control_cmd.bench_command)
 
 
 @app.callback()

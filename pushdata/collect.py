@@ -1,8 +1,8 @@
 """Seeded collection of random pushing trajectories, on one or several local worker processes.
 
 Trajectory ``i`` of a build with seed ``s`` draws its start pose from ``SeedSequence([s, i])`` and its
-actions from the independent stream ``SeedSequence([s, i, 1])``, and every trajectory starts from a fully reset simulator, so the data
-does not depend on how trajectories are split across workers.
+actions from the independent stream ``SeedSequence([s, i, 1])``, and every push depends only on (state,
+action), so the data does not depend on how trajectories are split across workers.
 
 Actions are sampled uniformly: ``p`` over the reachable perimeter points, ``phi`` over
 ``[-max_phi, max_phi]`` and ``l`` over ``[min_push_length, max_push_length]``. An action is redrawn (up to

@@ -211,7 +211,8 @@ def test_structural_damage_gives_our_error(tmp_path: Path, damage: str) -> None:
 def test_transition_rows_line_up_with_the_written_records(tmp_path: Path) -> None:
     records = _records()
     t = load(_write(tmp_path / "d.h5", records)).transitions()
-    expected = [(r.index, i, r.states[i], r.actions[i], r.states[i + 1]) for r in records for i in range(len(r.actions))]
+    expected = [(r.index, i, r.states[i], r.actions[i], r.states[i + 1])
+                for r in records for i in range(len(r.actions))]
     assert len(t) == len(expected)
     for row, (traj, step, state, action, next_state) in enumerate(expected):
         assert (t.trajectory[row], t.step[row]) == (traj, step)

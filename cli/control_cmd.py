@@ -1,0 +1,193 @@
+"""``pushctl control``: push a shape to a goal in closed loop with MPPI, and reproduce the paper's tables.
+
+Examples::
+
+    pushctl control tasks                                          # the registered tasks
+    pushctl control run --task forward --shape U                   # the zoo's deep-U model, one run
+    pushctl control run --task obstacle --shape M --model baseline --runs 5 --seed 0
+    pushctl control run --task rotate --shape L --render rotate_L.gif --plot rotate_L.png
+    pushctl control run --task my_task.toml --checkpoint checkpoints/deep-U --strategy round
+    pushctl control bench --out results/                           # Tables I-III: 3 x 3 x 2 cells x 5 runs
+    pushctl reproduce --tasks forward --shapes U --runs 2          # the same command, shorter
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from contextlib import ExitStack, nullcontext
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import typer
+from pushctl._errors import user_errors
+from pushctl._progress import progress_bar
+from pushctl._tables import print_table
+
+if TYPE_CHECKING:
+    from pushcontrol.reproduce import RunRecord
+    from pushcontrol.run import RunConfig, StepEvent
+
+app = typer.Typer(help="Closed-loop MPPI pushing in the simulator; the paper's Tables I-III.", no_args_is_help=True)
+
+_STRATEGY_HELP = "How MPPI treats the push point p: 'categorical' (default) or 'round' (the paper's rounding)."
+
+
+def _set_threads(threads: int | None) -> None:
+    """Limit torch's CPU threads (1 keeps planning times steady on a busy machine)."""
+    if threads is not None:
+        import torch
+
+        from pushdata.errors import ConfigError
+
+        if threads < 1:
+            raise ConfigError(f"--threads {threads} must be at least 1.")
+        torch.set_num_threads(threads)
+
+
+def _run_config(strategy: str, samples: int | None, horizon: int | None, lambda_: float | None, device: str,
+                start_noise: float = 0.0, angle_noise: float = 0.0) -> RunConfig:
+    """The library's defaults (:func:`pushcontrol.run.default_mppi_config`) with the options given."""
+    from pushcontrol.run import RunConfig, default_mppi_config
+
+    given = {"num_samples": samples, "horizon": horizon, "lambda_": lambda_}
+    mppi = default_mppi_config(discrete_strategy=strategy, device=device,
+                               **{k: v for k, v in given.items() if v is not None})
+    return RunConfig(mppi=mppi, start_noise=(start_noise, angle_noise))
+
+
+@app.command("tasks")
+@user_errors
+def tasks_command() -> None:
+    """List the registered tasks (start, goal, obstacles, budget)."""
+    from pushcontrol.tasks import get_task, list_tasks
+
+    rows = []
+    for name in list_tasks():
+        task = get_task(name)
+        rows.append((name, str([round(v, 3) for v in task.start]), str([round(v, 3) for v in task.goal]),
+                     len(task.obstacles), task.max_steps, task.tolerance, task.description))
+    print_table("tasks", ["name", "start [x, y, theta]", "goal", "obstacles", "max steps", "tolerance [m]",
+                          "summary"], rows)
+
+
+@app.command("run")
+@user_errors
+def run_command(
+    task: str = typer.Option("forward", "--task", "-t", help="A task name (see `pushctl control tasks`) or a "
+                             ".toml/.json task file."),
+    shape: str = typer.Option(None, "--shape", "-s", help="U, L, M or a shape file (default: U, or the "
+                              "checkpoint's shape)."),
+    model: str = typer.Option("deep", "--model", "-m", help="Zoo architecture: the model <model>-<shape> is used."),
+    checkpoint: str = typer.Option(None, "--checkpoint", help="A checkpoint folder to use instead of the zoo model."),
+    runs: int = typer.Option(1, help="Number of runs; run i uses the MPPI seed derived from (seed, i)."),
+    seed: int = typer.Option(0, help="Seed of the series."),
+    strategy: str = typer.Option("categorical", help=_STRATEGY_HELP),
+    samples: int = typer.Option(None, help="MPPI samples K (default 3000)."),
+    horizon: int = typer.Option(None, help="MPPI horizon T in pushes (default 4)."),
+    lambda_: float = typer.Option(None, "--lambda", help="MPPI temperature lambda, cost units (default 0.01)."),
+    start_noise: float = typer.Option(0.0, help="Std (m) of a Gaussian perturbation of the start position per run."),
+    angle_noise: float = typer.Option(0.0, help="Std (rad) of a perturbation of the start angle per run."),
+    render: Path = typer.Option(None, help="Record the runs as an animation (.gif, or .mp4 with imageio-ffmpeg)."),
+    plot: Path = typer.Option(None, help="Write a top-down plot of the runs (.png, .pdf or .svg)."),
+    device: str = typer.Option("cpu", help="torch device for the model and MPPI, e.g. cpu or cuda."),
+    threads: int = typer.Option(1, help="torch CPU threads for planning."),
+    as_json: bool = typer.Option(False, "--json", help="Print the run results as JSON instead of the table."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress line per step."),
+) -> None:
+    """Push the shape to the task's goal: plan with MPPI from the measured state, push in PyBullet, repeat."""
+    from pushcontrol.plotting import check_plot_path, plot_runs
+    from pushcontrol.render import Recorder, check_animation_path
+    from pushcontrol.reproduce import load_dynamics
+    from pushcontrol.run import run_series
+    from pushcontrol.tasks import get_task
+    from pushdata.sim import PushSim
+
+    _set_threads(threads)
+    resolved_task = get_task(task)
+    if render is not None:
+        check_animation_path(render)
+    if plot is not None:
+        check_plot_path(plot)
+    config = _run_config(strategy, samples, horizon, lambda_, device, start_noise, angle_noise)
+    dynamics, label = load_dynamics(model, shape, checkpoint=checkpoint, device=device)
+    pushed = dynamics.shape
+    title = f"{resolved_task.name} {pushed.name} {label}"
+    with PushSim(pushed) as sim:
+        recording = Recorder(sim, resolved_task, title=title) if render is not None else nullcontext()
+        with recording as recorder:
+            def on_step(index: int, event: StepEvent) -> None:
+                if recorder is not None:
+                    recorder.capture(event, run=index if runs > 1 else None)
+                if not quiet and event.action is not None:
+                    p, phi, length = event.action
+                    typer.echo(f"run {index + 1} step {event.step:3d}: distance {event.distance * 100:6.2f} cm, "
+                               f"action p={int(p):3d} phi={phi:+.2f} rad l={length * 100:4.1f} cm, planning "
+                               f"{event.planning_seconds * 1e3:5.0f} ms [{event.outcome}]", err=True)
+
+            results = run_series(resolved_task, dynamics, sim, config, runs=runs, seed=seed, callback=on_step)
+            if recorder is not None:
+                typer.echo(f"wrote {recorder.save(render)} ({len(recorder.frames)} frames)")
+    if plot is not None:
+        written = plot_runs(results, resolved_task, pushed, plot, workspace=(sim.config.workspace_low,
+                                                                              sim.config.workspace_high))
+        typer.echo(f"wrote {written}")
+    successes = sum(r.success for r in results)
+    if as_json:
+        typer.echo(json.dumps([r.to_dict() for r in results], indent=2))
+    else:
+        rows = [(i + 1, r.seed, r.steps, "yes" if r.success else "no", r.reason, r.final_error.distance * 100,
+                 r.final_error.position * 100, math.degrees(r.final_error.angle), r.mean_planning_ms)
+                for i, r in enumerate(results)]
+        print_table(title, ["run", "seed", "steps", "success", "reason", "point error [cm]", "position error [cm]",
+                            "angle error [deg]", "planning [ms/step]"], rows)
+    steps = [r.steps for r in results if r.success]
+    mean_steps = f"{sum(steps) / len(steps):.2f} steps on average over the successful runs" if steps else "no success"
+    typer.echo(f"{title}: {successes}/{len(results)} runs reached the goal; {mean_steps}")
+
+
+@app.command("bench")
+@user_errors
+def bench_command(
+    tasks: str = typer.Option("forward,rotate,obstacle", help="Comma-separated task names or files."),
+    shapes: str = typer.Option("U,L,M", help="Comma-separated shapes (zoo models <model>-<shape> must exist)."),
+    models: str = typer.Option("baseline,deep", help="Comma-separated zoo architectures."),
+    runs: int = typer.Option(5, help="Runs per cell (the paper: 5)."),
+    seed: int = typer.Option(0, help="Seed: run i of every cell uses the MPPI seed derived from (seed, i)."),
+    strategy: str = typer.Option("categorical", help=_STRATEGY_HELP),
+    samples: int = typer.Option(None, help="MPPI samples K (default 3000)."),
+    horizon: int = typer.Option(None, help="MPPI horizon T in pushes (default 4)."),
+    lambda_: float = typer.Option(None, "--lambda", help="MPPI temperature lambda, cost units (default 0.01)."),
+    device: str = typer.Option("cpu", help="torch device, e.g. cpu or cuda."),
+    threads: int = typer.Option(1, help="torch CPU threads for planning."),
+    out: Path = typer.Option(Path("results"), "--out", "-o", help="Folder for reproduce.md / .csv / .json."),
+) -> None:
+    """Reproduce Tables I-III: every task x shape x model, several runs; Markdown and CSV beside the paper's."""
+    from pushcontrol.reproduce import MODEL_COLUMNS, ReproduceConfig, reproduce
+
+    _set_threads(threads)
+    config = ReproduceConfig(tasks=_split(tasks), shapes=_split(shapes), models=_split(models), runs=runs, seed=seed,
+                             run=_run_config(strategy, samples, horizon, lambda_, device))
+    total = len(config.tasks) * len(config.shapes) * len(config.models) * config.runs
+    with ExitStack() as stack:  # the bar opens with the first finished run, after the grid was checked
+        bar: list[Callable[..., None]] = []
+
+        def on_run(record: RunRecord) -> None:
+            if not bar:
+                bar.append(stack.enter_context(progress_bar("closed-loop runs", total)))
+            outcome = f"{record.steps} steps" if record.success else record.reason
+            bar[0](info=f"{record.task} {record.shape} {record.model} run {record.run + 1}: {outcome}")
+
+        result = reproduce(config, out, progress=on_run)
+    rows = [(c.task, c.shape, MODEL_COLUMNS.get(c.model, c.model), c.success_text, c.mean_steps, c.paper_steps,
+             c.mean_planning_ms) for c in result.cells]
+    print_table("closed-loop MPPI beside the paper", ["task", "shape", "model", "success", "mean steps",
+                                                      "paper steps", "planning [ms/step]"], rows)
+    for path in result.files.values():
+        typer.echo(f"wrote {path}")
+    typer.echo(f"{result.successes}/{len(result.records)} runs reached the goal in {result.wall_seconds:.0f} s")
+
+
+def _split(text: str) -> tuple[str, ...]:
+    return tuple(part.strip() for part in text.split(",") if part.strip())

@@ -1,0 +1,114 @@
+"""Top-down pictures of closed-loop runs (matplotlib, Agg backend; no screen needed).
+
+:func:`plot_runs` draws, in the world frame (cm): the workspace box (dashed), the task's obstacle boxes (grey),
+the goal footprint (green), the start footprint (outlined), and for every run the object's footprint after
+every push (faint, darker towards the end) with the path of its centroid; a run that failed is marked by a
+cross at its last pose.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pushcontrol.errors import TaskError
+from pushcontrol.run import RunResult
+from pushcontrol.tasks import WORKSPACE_HIGH, WORKSPACE_LOW, Task
+from pushdata.geometry import body_to_world
+from pushdata.shapes import Shape
+
+__all__ = ["plot_runs", "check_plot_path", "PLOT_SUFFIXES"]
+
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+"""File types :func:`plot_runs` writes."""
+
+_CM = 100.0
+_RUN_COLOURS = ("#1f4e9c", "#c0392b", "#8e44ad", "#d35400", "#16a085", "#2c3e50", "#7f8c8d")
+
+
+def check_plot_path(path: str | Path) -> Path:
+    """``path`` as a Path if :func:`plot_runs` can write it (by its suffix), else :class:`TaskError`."""
+    path = Path(path)
+    if path.suffix.lower() not in PLOT_SUFFIXES:
+        raise TaskError(f"cannot write a plot to {str(path)!r}: use a file ending in {', '.join(PLOT_SUFFIXES)}.")
+    return path
+
+
+def plot_runs(
+    results: RunResult | Sequence[RunResult],
+    task: Task,
+    shape: Shape,
+    out: str | Path,
+    *,
+    workspace: tuple[Any, Any] | None = None,
+    title: str | None = None,
+    dpi: int = 130,
+) -> Path:
+    """Draw the runs of ``task`` from above and save the figure to ``out`` (PNG, PDF or SVG by suffix).
+
+    Args:
+        results: one run or several runs of the same task and shape.
+        task: the task (start, goal, obstacles).
+        shape: the pushed shape (its polygon gives the footprints).
+        out: image file to write (its folder is created).
+        workspace: ``(low, high)`` corners (m) of the workspace box; the default simulator's by default.
+        title: figure title (default: task, shape and the success count).
+        dpi: resolution.
+
+    Returns:
+        ``out`` as a :class:`~pathlib.Path`.
+    """
+    out = check_plot_path(out)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon as PolygonPatch
+    from matplotlib.patches import Rectangle
+
+    runs = [results] if isinstance(results, RunResult) else list(results)
+    low, high = (np.asarray(w, dtype=float) for w in (workspace or (WORKSPACE_LOW, WORKSPACE_HIGH)))
+    fig, ax = plt.subplots(figsize=(6.4, 7.2))
+    ax.add_patch(Rectangle(tuple(low * _CM), *((high - low) * _CM), fill=False, ls="--", lw=1.0, ec="0.4",
+                           label="workspace"))
+    for i, obstacle in enumerate(task.obstacles):
+        ax.add_patch(PolygonPatch(obstacle.corners() * _CM, closed=True, fc="0.55", ec="0.25",
+                                  label="obstacle" if i == 0 else None))
+
+    def footprint(state: np.ndarray) -> np.ndarray:
+        return body_to_world(shape.polygon_body, np.asarray(state, dtype=float)) * _CM
+
+    ax.add_patch(PolygonPatch(footprint(np.array(task.goal)), closed=True, fc="#58d68d", ec="#1e8449", alpha=0.6,
+                              label="goal"))
+    ax.add_patch(PolygonPatch(footprint(np.array(task.start)), closed=True, fill=False, ec="k", lw=1.2, ls=":",
+                              label="start"))
+    for k, run in enumerate(runs):
+        colour = _RUN_COLOURS[k % len(_RUN_COLOURS)]
+        n = len(run.states)
+        for j, state in enumerate(run.states[1:], start=1):
+            ax.add_patch(PolygonPatch(footprint(state), closed=True, fill=False, ec=colour, lw=0.8,
+                                      alpha=0.25 + 0.6 * j / max(n - 1, 1)))
+        path = run.states[:, :2] * _CM
+        outcome = f"{run.steps} steps" if run.success else run.reason
+        ax.plot(path[:, 0], path[:, 1], "-o", color=colour, ms=2.5, lw=1.2,
+                label=f"run {k + 1}: {outcome}" if len(runs) > 1 else f"path ({outcome})")
+        if not run.success:
+            ax.plot(*path[-1], "x", color=colour, ms=9, mew=2)
+    successes = sum(r.success for r in runs)
+    ax.set_title(title or f"task {task.name!r}, shape {shape.name}: {successes}/{len(runs)} reached the goal")
+    ax.set_xlabel("x world [cm]")
+    ax.set_ylabel("y world [cm]")
+    ax.set_aspect("equal")
+    margin = 3.0
+    ax.set_xlim(low[0] * _CM - margin, high[0] * _CM + margin)
+    ax.set_ylim(low[1] * _CM - margin, high[1] * _CM + margin)
+    ax.grid(True, lw=0.3, alpha=0.5)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3, fontsize=7)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return out

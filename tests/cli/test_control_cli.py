@@ -1,0 +1,80 @@
+"""``pushctl control`` and ``pushctl reproduce`` driven like a user would (Typer's CliRunner, real simulator)."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+from PIL import Image
+from pushctl.main import app
+from typer.testing import CliRunner
+
+from pushmodels import pretrained_path
+
+runner = CliRunner()
+
+
+def _one_error_line(result) -> str:  # type: ignore[no-untyped-def]
+    assert result.exit_code == 1, result.output
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("Error: "), result.stderr
+    return lines[0]
+
+
+@pytest.mark.slow
+def test_run_prints_progress_a_table_and_the_success_count(tmp_path: Path) -> None:
+    gif, png = tmp_path / "run.gif", tmp_path / "run.png"
+    result = runner.invoke(app, ["control", "run", "--task", "forward", "--shape", "U", "--runs", "2", "--seed", "1",
+                                 "--render", str(gif), "--plot", str(png)])
+    assert result.exit_code == 0, result.output
+    summary = result.stdout.strip().splitlines()[-1]
+    assert re.fullmatch(r"forward U deep-U: 2/2 runs reached the goal; \d\.\d\d steps on average over the "
+                        r"successful runs", summary), summary
+    steps = re.findall(r"^run (\d) step +(\d+): distance +[\d.]+ cm, action p= *\d+ phi=[+-][\d.]+ rad "
+                       r"l= *[\d.]+ cm, planning +\d+ ms \[(\w+)\]$", result.stderr, flags=re.M)
+    assert steps and steps[-1][2] == "success" and {run for run, _, _ in steps} == {"1", "2"}
+    assert "point error [cm]" in result.stdout and "planning [ms/step]" in result.stdout
+    with Image.open(gif) as image:
+        assert image.n_frames == len(steps) + 2  # one frame per push plus the start of each run
+    with Image.open(png) as image:
+        assert image.format == "PNG"
+
+
+def test_bad_task_bad_files_and_wrong_checkpoint_are_one_line(tmp_path: Path) -> None:
+    line = _one_error_line(runner.invoke(app, ["control", "run", "--task", "fowrard"]))
+    assert "unknown task 'fowrard'" in line and "forward" in line
+    line = _one_error_line(runner.invoke(app, ["control", "run", "--task", str(tmp_path / "missing.toml")]))
+    assert "does not exist" in line
+    broken = tmp_path / "broken.toml"
+    broken.write_text("name = 'x'\nstart = [0.5, 0.0]\ngoal = [0.5, 0.1, 0.0]\n")
+    assert "start must be a list of 3 numbers" in _one_error_line(runner.invoke(app, ["control", "run", "--task",
+                                                                                      str(broken)]))
+    line = _one_error_line(runner.invoke(app, ["control", "run", "--shape", "U", "--checkpoint",
+                                               str(pretrained_path("deep-L"))]))
+    assert "trained for shape 'L', not for 'U'" in line
+    line = _one_error_line(runner.invoke(app, ["control", "run", "--render", "run.avi"]))
+    assert ".gif or .mp4" in line
+    line = _one_error_line(runner.invoke(app, ["control", "run", "--strategy", "nearest", "--task", "rotate"]))
+    assert "discrete_strategy='nearest'" in line
+    _one_error_line(runner.invoke(app, ["reproduce", "--shapes", "U,Q", "--runs", "1"]))
+
+
+def test_tasks_lists_the_papers_tasks() -> None:
+    result = runner.invoke(app, ["control", "tasks"])
+    assert result.exit_code == 0, result.output
+    assert all(name in result.stdout for name in ("forward", "rotate", "obstacle"))
+
+
+@pytest.mark.slow
+def test_reproduce_on_a_tiny_grid_writes_the_tables(tmp_path: Path) -> None:
+    out = tmp_path / "res"
+    result = runner.invoke(app, ["reproduce", "--tasks", "forward", "--shapes", "U", "--models", "deep", "--runs", "1",
+                                 "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert result.stdout.strip().splitlines()[-1].startswith("1/1 runs reached the goal in ")
+    assert {p.name for p in out.iterdir()} == {"reproduce.md", "reproduce.csv", "reproduce_runs.csv",
+                                               "reproduce.json"}
+    assert "| U shape |" in (out / "reproduce.md").read_text()
+    same = runner.invoke(app, ["control", "bench", "--help"])
+    assert same.exit_code == 0 and "--strategy" in same.stdout
