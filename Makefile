@@ -18,9 +18,8 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 demo: install
-	$(PUSHCTL) shape show U --out $(DEMO_OUT)/U.png
-	$(PUSHCTL) dataset info datasets/U.h5
-	$(PUSHCTL) dataset build --shape U --trajectories 20 --seed 1 --out $(DEMO_OUT)/U_demo.h5 --overwrite
+	$(PUSHCTL) control run --task forward --shape U --model deep --runs 3 \
+		--render $(DEMO_OUT)/forward_U.gif --plot $(DEMO_OUT)/forward_U.png
 
 test: install
 	$(PY) -m pytest
