@@ -27,6 +27,7 @@ from pushdata.shapes import Shape
 
 __all__ = [
     "rod_line_world",
+    "rod_contact_centre_world",
     "approach_is_clear","validate_action", "push_direction_body", "push_path_world"]
 
 
@@ -126,12 +127,20 @@ def rod_line_world(shape: Shape, state: Any, action: Any, standoff: float) -> tu
     The rod centre moves on the paper's push line shifted outward by the rod radius along the contact
     normal; it starts ``standoff`` before its surface reaches the contact point and travels ``l`` past it.
     """
+    line_origin, direction = rod_contact_centre_world(shape, state, action)
+    length = float(np.asarray(action, dtype=float).reshape(-1)[2])
+    return line_origin - standoff * direction, line_origin + length * direction
+
+
+def rod_contact_centre_world(shape: Shape, state: Any, action: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The rod centre when its surface touches the contact point ``x_start`` (world, m), and the push direction.
+
+    That centre is ``x_start`` moved outward along the contact normal by the rod radius.
+    """
     start_world, _, direction = push_path_world(shape, state, action)
     p = int(round(float(np.asarray(action, dtype=float).reshape(-1)[0])))
     normal_world = rotation_matrix(float(np.asarray(state, dtype=float)[2])) @ shape.perimeter_normals_body[p]
-    line_origin = start_world + float(shape.pusher_radius) * normal_world
-    length = float(np.asarray(action, dtype=float).reshape(-1)[2])
-    return line_origin - standoff * direction, line_origin + length * direction
+    return start_world + float(shape.pusher_radius) * normal_world, direction
 
 
 def approach_is_clear(shape: Shape, state: Any, action: Any, standoff: float, tolerance: float = 1e-6) -> bool:

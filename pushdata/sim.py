@@ -57,21 +57,26 @@ from types import TracebackType
 from typing import Any
 
 import numpy as np
-import shapely
 from shapely.geometry import Polygon
 
-from pushdata.actions import push_path_world, validate_action
+from pushdata.actions import (
+    approach_is_clear,
+    push_path_world,
+    rod_contact_centre_world,
+    rod_line_world,
+    validate_action,
+)
 from pushdata.body import SupportFriction, create_object_body, create_table
 from pushdata.config import SimConfig
 from pushdata.errors import ConfigError, SimulationError
-from pushdata.geometry import body_to_world, rotation_matrix, wrap_angle
+from pushdata.geometry import body_to_world, wrap_angle
 from pushdata.obstacles import BoxObstacle, create_obstacle_body, max_obstacle_height
 from pushdata.panda import FINGERTIP_IN_HAND, ROD_TOP_IN_HAND, PandaArm, TrapezoidProfile
+from pushdata.schema import FAILURE_REASONS
 from pushdata.shapes import Shape
 
 __all__ = ["FAILURE_REASONS", "REACH_M", "PushResult", "SimStats", "PushSim"]
 
-FAILURE_REASONS = ("off_table", "out_of_workspace", "tipped", "ik_failed", "approach_collision", "obstacle_collision")
 """Values of :attr:`SimulationError.reason` raised by :meth:`PushSim.push`."""
 
 REACH_M = (0.27, 0.80)
@@ -79,7 +84,6 @@ REACH_M = (0.27, 0.80)
 reaches the push height (measured with the default rod; outside, pushes fail with ``ik_failed``)."""
 
 _FINGER_CLEARANCE = 0.005  # m the closed fingertips must stay above the object's top while pushing
-_APPROACH_TOLERANCE = 1e-6  # m of overlap tolerated between the rod at stand-off and the object
 _PARKING_HEIGHT = 5.0  # m above the table where the object waits while contact caches are emptied
 _OVERLAP_TOLERANCE = 1e-3  # m an object may overlap an obstacle when placed (a pose measured pressed against it)
 _RANDOM_START_TRIES = 1000  # random start poses drawn before giving up on one clear of the obstacles
@@ -178,7 +182,7 @@ class PushSim:
                                           gravity=cfg.gravity, time_step=cfg.time_step,
                                           n_samples=cfg.friction_samples) if own_friction else None)
         self._obstacles: list[BoxObstacle] = []
-        self._rng = np.random.default_rng()
+        self._rng = np.random.default_rng(0)  # reset(seed=...) reseeds; without it runs still repeat
         self._state = np.array([*np.add(cfg.start_low, cfg.start_high) / 2.0, 0.0])
         self._failure: str | None = None
         self._place(self._state)
@@ -359,17 +363,21 @@ class PushSim:
             why = ("an obstacle was added over the object" if self._failure == "obstacle_collision"
                    else f"the last push failed ({self._failure})")
             raise SimulationError(self._failure, f"{why}; call reset() or set_state() first.")
-        cfg, radius = self.config, float(self.shape.pusher_radius)
+        cfg = self.config
         state_before = self._state.copy()
         executed = np.array([float(p_index), phi, length])
-        start_world, end_world, direction = push_path_world(self.shape, state_before, executed)
-        normal = rotation_matrix(float(state_before[2])) @ self.shape.perimeter_normals_body[p_index]
-        line_origin = start_world + radius * normal  # rod centre when its surface touches x_start
+        start_world, end_world, _ = push_path_world(self.shape, state_before, executed)
+        line_origin, direction = rod_contact_centre_world(self.shape, state_before, executed)
+        rod_start, rod_end = rod_line_world(self.shape, state_before, executed, cfg.standoff)
         s_values = np.linspace(-cfg.standoff, length, max(2, math.ceil((length + cfg.standoff)
                                                                      / cfg.ik_waypoint_spacing) + 1))
-        rod_start = line_origin + s_values[0] * direction
-        self._check_standoff(rod_start, state_before)
-        self._check_rod_path(rod_start, line_origin + length * direction)
+        if not approach_is_clear(self.shape, state_before, executed, cfg.standoff):
+            raise SimulationError(
+                "approach_collision",
+                f"the rod at its stand-off point {np.round(rod_start, 4).tolist()} overlaps the object; "
+                "choose another p or a smaller |phi|.",
+            )
+        self._check_rod_path(rod_start, rod_end)
         q_waypoints = self._solve_line(line_origin, direction, s_values)
         self._forget_contacts()
         self._place(state_before, q_waypoints[0])
@@ -381,16 +389,6 @@ class PushSim:
         self._state = state_after
         return PushResult(state_before, executed, state_after.copy(), start_world, end_world, steps,
                           steps * cfg.time_step)
-
-    def _check_standoff(self, rod_start: np.ndarray, state: np.ndarray) -> None:
-        footprint = Polygon(body_to_world(self.shape.polygon_body, state))
-        gap = float(shapely.distance(footprint, shapely.points(rod_start)))
-        if gap < float(self.shape.pusher_radius) - _APPROACH_TOLERANCE:
-            raise SimulationError(
-                "approach_collision",
-                f"the rod at its stand-off point {np.round(rod_start, 4).tolist()} overlaps the object by "
-                f"{self.shape.pusher_radius - gap:.4f} m; choose another p or a smaller |phi|.",
-            )
 
     def _solve_line(self, origin: np.ndarray, direction: np.ndarray, s_values: np.ndarray) -> np.ndarray:
         cfg = self.config

@@ -57,7 +57,7 @@ def _middle_of_bottom(shape: Shape) -> int:
 
 
 # ---------------------------------------------------------------------- push physics
-@pytest.mark.parametrize("theta", [0.0, 2.2])
+@pytest.mark.parametrize("theta", [0.0, 0.7, 2.2, -2.9])
 def test_centred_inward_push_moves_the_object_about_l_without_turning(sim: PushSim, shape: Shape,
                                                                       theta: float) -> None:
     length = 0.05
@@ -70,9 +70,9 @@ def test_centred_inward_push_moves_the_object_about_l_without_turning(sim: PushS
     along = float(moved @ inward_world)
     across = float(moved @ np.array([-inward_world[1], inward_world[0]]))
     turn = math.degrees(math.remainder(result.state_after[2] - theta, 2 * math.pi))
-    assert along == pytest.approx(length, rel=0.15)
-    assert abs(across) < 0.1 * length
-    assert abs(turn) < 0.5  # symmetric push, isotropic friction: (almost) no turn
+    assert along == pytest.approx(length, abs=1e-3)  # the README's claim: 0.0500 m for l = 0.05
+    assert abs(across) < 0.02 * length
+    assert abs(turn) < 0.1  # symmetric push, isotropic friction: no measurable turn
     np.testing.assert_array_equal(sim.get_state(), result.state_after)
 
 
