@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import typer
+
 from pushctl._errors import user_errors
 from pushctl._progress import progress_bar
 from pushctl._tables import print_table

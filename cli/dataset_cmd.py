@@ -20,9 +20,9 @@ import sys
 from pathlib import Path
 
 import typer
+
 from pushctl._errors import user_errors
 from pushctl._progress import progress_bar
-
 from pushdata.collect import CollectConfig
 from pushdata.io import load
 from pushdata.shapes import get_shape

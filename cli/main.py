@@ -11,6 +11,7 @@ Examples::
 from __future__ import annotations
 
 import typer
+
 from pushctl import control_cmd, dataset_cmd, shape_cmd, zoo_cmd
 
 app = typer.Typer(

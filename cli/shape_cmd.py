@@ -12,8 +12,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
-from pushctl._errors import user_errors
 
+from pushctl._errors import user_errors
 from pushdata.plotting import plot_shape
 from pushdata.shapes import get_shape, list_shapes
 

@@ -16,6 +16,7 @@ import json
 from pathlib import Path
 
 import typer
+
 from pushctl._errors import user_errors
 from pushctl._tables import print_table
 
@@ -67,6 +68,7 @@ def train_command(
     """Train a dynamics model with the pose loss and write a checkpoint folder."""
     import pushmodels
     from pushdata.io import load
+    from pushmodels.checkpoint import check_out_dir
     from pushmodels.progress import RichProgress
 
     config = pushmodels.TrainConfig(model=model, epochs=epochs, batch_size=batch_size, lr=lr,
@@ -74,6 +76,7 @@ def train_command(
                                     early_stopping=early_stopping, device=device)
     shape_name = load(dataset, validate=False).shape.name
     target = out or Path("checkpoints") / f"{model}-{shape_name}"
+    check_out_dir(target, overwrite=overwrite)  # refuse before the progress bar starts
     with RichProgress(total=config.resolved_epochs(), description=f"{model}-{shape_name}") as bar:
         result = pushmodels.train(config, dataset, target, callback=bar, overwrite=overwrite)
     metrics = result.metrics

@@ -128,12 +128,18 @@ def prepare_out_dir(out_dir: str | Path, *, overwrite: bool = False) -> Path:
 
     With ``overwrite`` only the checkpoint's own files are replaced; other files in the folder are left.
     """
+    out = check_out_dir(out_dir, overwrite=overwrite)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def check_out_dir(out_dir: str | Path, *, overwrite: bool = False) -> Path:
+    """Raise :class:`CheckpointError` unless ``out_dir`` may receive a new checkpoint; creates nothing."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise CheckpointError(f"{str(out)!r} exists and is not a folder; choose another output folder.")
     if out.is_dir() and any(out.iterdir()) and not overwrite:
         raise CheckpointError(f"output folder {str(out)!r} is not empty; choose another one or pass --overwrite.")
-    out.mkdir(parents=True, exist_ok=True)
     return out
 
 

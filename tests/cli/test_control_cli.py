@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 from PIL import Image
-from pushctl.main import app
 from typer.testing import CliRunner
 
+from pushctl.main import app
 from pushmodels import pretrained_path
 
 runner = CliRunner()

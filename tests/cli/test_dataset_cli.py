@@ -7,9 +7,9 @@ from pathlib import Path
 
 import h5py
 import numpy as np
-from pushctl.main import app
 from typer.testing import CliRunner
 
+from pushctl.main import app
 from pushdata import get_shape
 from pushdata.io import TrajectoryRecord, write_dataset
 from pushdata.migrate import write_v0_file
