@@ -15,8 +15,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable
-from contextlib import ExitStack, nullcontext
+from contextlib import nullcontext
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -171,14 +170,12 @@ def bench_command(
     config = ReproduceConfig(tasks=_split(tasks), shapes=_split(shapes), models=_split(models), runs=runs, seed=seed,
                              run=_run_config(strategy, samples, horizon, lambda_, device))
     total = len(config.tasks) * len(config.shapes) * len(config.models) * config.runs
-    with ExitStack() as stack:  # the bar opens with the first finished run, after the grid was checked
-        bar: list[Callable[..., None]] = []
-
+    with progress_bar("closed-loop runs") as bar:  # shown with the first finished run, after the grid was checked
         def on_run(record: RunRecord) -> None:
-            if not bar:
-                bar.append(stack.enter_context(progress_bar("closed-loop runs", total)))
+            if not bar.started:
+                bar.start(total)
             outcome = f"{record.steps} steps" if record.success else record.reason
-            bar[0](info=f"{record.task} {record.shape} {record.model} run {record.run + 1}: {outcome}")
+            bar.advance(info=f"{record.task} {record.shape} {record.model} run {record.run + 1}: {outcome}")
 
         result = reproduce(config, out, progress=on_run)
     rows = [(c.task, c.shape, MODEL_COLUMNS.get(c.model, c.model), c.success_text, c.mean_steps, c.paper_steps,

@@ -59,14 +59,15 @@ def build_command(
     for resolved in shapes:
         target = _target(out, resolved.name, several=len(shapes) > 1, sharded=shard_size is not None)
         failed = 0
-        with progress_bar(f"pushing {resolved.name}", trajectories) as advance:
+        with progress_bar(f"pushing {resolved.name}") as bar:
             def on_trajectory(record: object) -> None:
                 nonlocal failed
                 failed += getattr(record, "status", "ok") != "ok"
-                advance(info=f"failed {failed}")
+                bar.advance(info=f"failed {failed}")
 
             path = build_dataset(resolved, target, config, SimConfig(), shard_size=shard_size, backend=backend,
-                                 address=address, progress=on_trajectory, command=command, overwrite=overwrite)
+                                 address=address, progress=on_trajectory, on_start=bar.start, command=command,
+                                 overwrite=overwrite)
         ds = load(path, validate=False)
         typer.echo(f"wrote {path}: {ds.n_trajectories} trajectories, {ds.n_transitions} transitions, "
                    f"{ds.n_failed} ended early by a simulator failure")

@@ -84,6 +84,7 @@ def build_dataset(
     backend: str = "local",
     address: str | None = None,
     progress: Callable[[TrajectoryRecord], None] | None = None,
+    on_start: Callable[[int], None] | None = None,
     command: str = "",
     overwrite: bool = False,
 ) -> Path:
@@ -97,12 +98,16 @@ def build_dataset(
         shard_size: trajectories per shard (default :data:`DEFAULT_SHARD_SIZE`).
         backend, address: where to collect (see :func:`pushdata.backends.run_trajectories`).
         progress: called with each newly collected trajectory (not for shards found complete on disk).
+        on_start: called once the inputs are checked, with the number of trajectories left to collect.
         command: the shell command, stored in the files.
         overwrite: for a ``.h5`` output, replace an existing file once the new one is complete.
     """
+    from pushdata.backends import BACKENDS
     from pushdata.collect import collect
     from pushdata.config import SimConfig
 
+    if backend not in BACKENDS:  # before any folder is made
+        raise ConfigError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}.")
     sim_config = sim_config or SimConfig()
     shard_size = shard_size or DEFAULT_SHARD_SIZE
     if shard_size < 1:
@@ -118,6 +123,8 @@ def build_dataset(
     missing = [k for k, (path, r) in enumerate(zip(paths, ranges))
                if not _existing_shard_ok(path, shape, config, sim_config, r)]
     indices = [i for k in missing for i in ranges[k]]
+    if on_start:
+        on_start(len(indices))
     pending: dict[int, list[TrajectoryRecord]] = {k: [] for k in missing}
     shard_of = {i: k for k in missing for i in ranges[k]}
     for record in collect(shape, config, sim_config, indices=indices, backend=backend, address=address,

@@ -102,3 +102,9 @@ def test_build_several_shapes_in_one_call_with_a_shapes_folder() -> None:
     assert result.exit_code == 0, result.output
     assert sorted(p.name for p in Path("multi").iterdir()) == ["U.h5", "tee.h5"]
     assert "wrote multi/tee.h5: 2 trajectories" in result.stdout
+
+
+def test_bad_backend_is_one_line_and_leaves_nothing_behind() -> None:
+    result = runner.invoke(app, ["dataset", "build", "--shape", "U", "--backend", "spark", "--out", "x.h5"])
+    assert "unknown backend 'spark'" in _one_error_line(result)
+    assert list(Path(".").iterdir()) == []
