@@ -6,7 +6,15 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TaskID,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 
 
 class LazyBar:
@@ -15,7 +23,7 @@ class LazyBar:
     def __init__(self, description: str, total: int | None = None) -> None:
         self.description = description
         self._progress: Progress | None = None
-        self._task = None
+        self._task: TaskID | None = None
         if total is not None:
             self.start(total)
 
