@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import json
 import math
-from contextlib import nullcontext
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -97,54 +96,37 @@ def run_command(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress line per step."),
 ) -> None:
     """Push the shape to the task's goal: plan with MPPI from the measured state, push in PyBullet, repeat."""
-    from pushcontrol.plotting import check_plot_path, plot_runs
-    from pushcontrol.render import Recorder, check_animation_path
-    from pushcontrol.reproduce import load_dynamics
-    from pushcontrol.run import run_series
+    from pushcontrol.job import run_job
     from pushcontrol.tasks import get_task
-    from pushdata.sim import PushSim
 
     _set_threads(threads)
-    resolved_task = get_task(task)
-    if render is not None:
-        check_animation_path(render)
-    if plot is not None:
-        check_plot_path(plot)
     config = _run_config(strategy, samples, horizon, lambda_, device, start_noise, angle_noise)
-    dynamics, label = load_dynamics(model, shape, checkpoint=checkpoint, device=device)
-    pushed = dynamics.shape
-    title = f"{resolved_task.name} {pushed.name} {label}"
-    with PushSim(pushed) as sim:
-        recording = Recorder(sim, resolved_task, title=title) if render is not None else nullcontext()
-        with recording as recorder:
-            def on_step(index: int, event: StepEvent) -> None:
-                if recorder is not None:
-                    recorder.capture(event, run=index if runs > 1 else None)
-                if not quiet and event.action is not None:
-                    p, phi, length = event.action
-                    typer.echo(f"run {index + 1} step {event.step:3d}: distance {event.distance * 100:6.2f} cm, "
-                               f"action p={int(p):3d} phi={phi:+.2f} rad l={length * 100:4.1f} cm, planning "
-                               f"{event.planning_seconds * 1e3:5.0f} ms [{event.outcome}]", err=True)
 
-            results = run_series(resolved_task, dynamics, sim, config, runs=runs, seed=seed, callback=on_step)
-            if recorder is not None:
-                typer.echo(f"wrote {recorder.save(render)} ({len(recorder.frames)} frames)")
-    if plot is not None:
-        written = plot_runs(results, resolved_task, pushed, plot, workspace=(sim.config.workspace_low,
-                                                                              sim.config.workspace_high))
-        typer.echo(f"wrote {written}")
-    successes = sum(r.success for r in results)
+    def on_step(index: int, event: StepEvent) -> None:
+        if not quiet and event.action is not None:
+            p, phi, length = event.action
+            typer.echo(f"run {index + 1} step {event.step:3d}: distance {event.distance * 100:6.2f} cm, "
+                       f"action p={int(p):3d} phi={phi:+.2f} rad l={length * 100:4.1f} cm, planning "
+                       f"{event.planning_seconds * 1e3:5.0f} ms [{event.outcome}]", err=True)
+
+    job = run_job(get_task(task), config, model=model, shape=shape, checkpoint=checkpoint, runs=runs, seed=seed,
+                  render=render, plot=plot, callback=on_step)
+    results, title = job.results, job.title
+    if job.animation is not None:
+        typer.echo(f"wrote {job.animation} ({job.frames} frames)", err=as_json)
+    if job.plot is not None:
+        typer.echo(f"wrote {job.plot}", err=as_json)
     if as_json:
         typer.echo(json.dumps([r.to_dict() for r in results], indent=2))
-    else:
-        rows = [(i + 1, r.seed, r.steps, "yes" if r.success else "no", r.reason, r.final_error.distance * 100,
-                 r.final_error.position * 100, math.degrees(r.final_error.angle), r.mean_planning_ms)
-                for i, r in enumerate(results)]
-        print_table(title, ["run", "seed", "steps", "success", "reason", "point error [cm]", "position error [cm]",
-                            "angle error [deg]", "planning [ms/step]"], rows)
+        return
+    rows = [(i + 1, r.seed, r.steps, "yes" if r.success else "no", r.reason, r.final_error.distance * 100,
+             r.final_error.position * 100, math.degrees(r.final_error.angle), r.mean_planning_ms)
+            for i, r in enumerate(results)]
+    print_table(title, ["run", "seed", "steps", "success", "reason", "point error [cm]", "position error [cm]",
+                        "angle error [deg]", "planning [ms/step]"], rows)
     steps = [r.steps for r in results if r.success]
     mean_steps = f"{sum(steps) / len(steps):.2f} steps on average over the successful runs" if steps else "no success"
-    typer.echo(f"{title}: {successes}/{len(results)} runs reached the goal; {mean_steps}")
+    typer.echo(f"{title}: {job.successes}/{len(results)} runs reached the goal; {mean_steps}")
 
 
 @app.command("bench")

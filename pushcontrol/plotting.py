@@ -34,7 +34,17 @@ def check_plot_path(path: str | Path) -> Path:
     path = Path(path)
     if path.suffix.lower() not in PLOT_SUFFIXES:
         raise TaskError(f"cannot write a plot to {str(path)!r}: use a file ending in {', '.join(PLOT_SUFFIXES)}.")
+    check_parent_folder(path)
     return path
+
+
+def check_parent_folder(path: Path) -> None:
+    """Raise :class:`TaskError` when no folder above ``path`` could hold it (a file stands in the way)."""
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise TaskError(f"cannot write {str(path)!r}: {str(parent)!r} is a file, not a folder.")
+            return
 
 
 def plot_runs(

@@ -239,6 +239,9 @@ def check_animation_path(path: str | Path) -> Path:
                         f"{' or '.join(ANIMATION_SUFFIXES)}.")
     if suffix == ".mp4":
         _ffmpeg()
+    from pushcontrol.plotting import check_parent_folder
+
+    check_parent_folder(path)
     return path
 
 

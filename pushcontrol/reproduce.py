@@ -218,6 +218,8 @@ def reproduce(
     from pushdata.sim import PushSim
 
     config = config if config is not None else ReproduceConfig()
+    if out_dir is not None and Path(out_dir).exists() and not Path(out_dir).is_dir():
+        raise TaskError(f"--out {str(out_dir)!r} is a file; give a folder for the result tables.")
     loader = load_model if load_model is not None else _zoo_loader(config.run.mppi.device)
     tasks = [get_task(name) for name in config.tasks]
     shapes = [get_shape(name) for name in config.shapes]

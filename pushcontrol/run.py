@@ -65,10 +65,11 @@ _START_TRIES = 100  # perturbed start poses drawn before giving up on one clear 
 def default_mppi_config(**changes: Any) -> MPPIConfig:
     """MPPI settings for ``u = [p, phi, l]``: K=3000, T=4, sigma (4 indices, 0.3 rad, 0.05 m), lambda 0.01.
 
-    One setting for every task, shape and model, chosen on the paper's grid (all tasks x shapes x both zoo
-    models, 10 runs per cell, seeds apart from the benchmark's): a short horizon makes each sample's cost
-    reflect its *first* push (with T=10 the random later pushes dominate and the executed push is close to
-    an average); sigma_l = 0.05 m lets the first plan reach the 0.1 m pushes from the middle of the range; a
+    One setting for every task, shape and model, picked by hand-run sweeps on the paper's grid (all tasks x
+    shapes x both zoo models, seeds apart from the benchmark's; the sweeps are not committed). The reasoning:
+    a short horizon makes each sample's cost reflect its *first* push (over long horizons the random later
+    pushes weigh in; T=10 was better on some cells, e.g. obstacle-L, and worse on others); sigma_l = 0.05 m
+    lets the first plan reach the 0.1 m pushes from the middle of the range; a
     low temperature concentrates the weights on the best samples. The categorical point strategy beats
     rounding on the obstacle task (rounding averages indices across the shape's corners).
     """
@@ -84,7 +85,7 @@ class RunConfig:
 
     Args:
         mppi: controller settings (``noise_sigma`` per ``[p, phi, l]``); its ``device`` must be the model's.
-        weights: cost weights; by default with a 2 cm safety margin around obstacles.
+        weights: cost weights; by default with a 4 cm safety margin around obstacles.
         max_phi: largest ``|phi|`` (rad) the planner may choose; ``None``: the simulator's bound.
         max_push_length: longest push (m) the planner may choose; ``None``: the simulator's bound (0.1 m,
             also the range the zoo models were trained on).

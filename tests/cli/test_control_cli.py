@@ -78,3 +78,29 @@ def test_reproduce_on_a_tiny_grid_writes_the_tables(tmp_path: Path) -> None:
     assert "| U shape |" in (out / "reproduce.md").read_text()
     same = runner.invoke(app, ["control", "bench", "--help"])
     assert same.exit_code == 0 and "--strategy" in same.stdout
+
+
+def test_bad_outputs_and_devices_fail_before_any_work(tmp_path: Path) -> None:
+    blocker = tmp_path / "afile"
+    blocker.write_text("not a folder")
+    line = _one_error_line(runner.invoke(app, ["control", "run", "--plot", str(blocker / "x.png")]))
+    assert "is a file, not a folder" in line
+    line = _one_error_line(runner.invoke(app, ["control", "run", "--render", str(blocker / "x.gif")]))
+    assert "is a file, not a folder" in line
+    line = _one_error_line(runner.invoke(app, ["control", "bench", "--tasks", "forward", "--shapes", "U",
+                                               "--models", "deep", "--runs", "1", "--out", str(blocker)]))
+    assert "is a file" in line
+    for device in ("foo", "cuda:7"):
+        assert "device" in _one_error_line(runner.invoke(app, ["control", "run", "--device", device]))
+
+
+@pytest.mark.slow
+def test_json_output_stays_valid_json_with_pictures(tmp_path: Path) -> None:
+    import json
+
+    result = runner.invoke(app, ["control", "run", "--task", "forward", "--shape", "U", "--json", "--quiet",
+                                 "--plot", str(tmp_path / "p.png")])
+    assert result.exit_code == 0, result.output
+    records = json.loads(result.stdout)
+    assert len(records) == 1 and records[0]["success"]
+    assert (tmp_path / "p.png").exists() and "wrote" in result.stderr

@@ -212,3 +212,25 @@ def test_runs_on_the_gpu(strategy: str) -> None:
         assert action.device.type == "cuda"
         state = step(state[None], action[None])[0]
     assert float(torch.linalg.vector_norm(state - goal)) < 0.1
+
+
+@pytest.mark.parametrize("strategy", ["round", "categorical"])
+def test_weights_are_exactly_the_softmin_of_the_costs(strategy: str) -> None:
+    config = make_config(strategy)
+    controller = MPPI(step, goal_cost, make_space(), config)
+    controller.command(torch.zeros(2))
+    costs, weights = controller.last_costs, controller.last_weights
+    assert costs is not None and weights is not None
+    expected = torch.softmax(-(costs - costs.min()) / config.lambda_, dim=0)
+    torch.testing.assert_close(weights, expected)
+
+
+def test_categorical_returns_phi_l_averaged_over_the_samples_of_the_chosen_point() -> None:
+    controller = MPPI(step, goal_cost, make_space(), make_config("categorical", include_nominal=False))
+    action = controller.command(torch.zeros(2))
+    samples, weights = controller.last_actions, controller.last_weights
+    assert samples is not None and weights is not None
+    chosen = samples[:, 0, 0] == action[0]
+    assert chosen.any() and not chosen.all()  # a real conditional mean, not the plain one
+    conditional = (weights[chosen] * samples[chosen, 0, 1]).sum() / weights[chosen].sum()
+    torch.testing.assert_close(action[1], conditional.to(action.dtype), rtol=1e-5, atol=1e-6)

@@ -65,10 +65,9 @@ def test_forward_task_succeeds_in_the_simulator(sim_u: PushSim) -> None:
     assert sim_u.shape.reachable[result.actions[:, 0].astype(int)].all()
     json.dumps(result.to_dict())  # serialisable for the CLI and benchmarks
     again = run_task(task, KinematicPushModel(sim_u.shape), sim_u, FAST)
-    # Same seed, same start: the same first plan. (Later states differ in the last digits because PyBullet's
-    # outcome of a push depends slightly on the simulator's history, so the runs drift apart.)
-    np.testing.assert_array_equal(again.actions[0], result.actions[0])
-    assert again.success
+    # Same seed, same start, and a push depends only on (state, action): the whole run repeats exactly.
+    np.testing.assert_array_equal(again.actions, result.actions)
+    np.testing.assert_array_equal(again.states, result.states)
 
 
 BLOCKED = Task("blocked", start=(0.55, -0.15, 0.0), goal=(0.55, 0.2, 0.0), max_steps=20,
