@@ -30,6 +30,7 @@ import torch
 
 from pushcontrol.sdf import ShapeSDF
 from pushcontrol.tasks import WORKSPACE_HIGH, WORKSPACE_LOW, Obstacle, Task
+from pushdata.config import check_config_keys
 from pushdata.errors import ConfigError
 from pushdata.shapes import Shape
 
@@ -82,10 +83,7 @@ class CostWeights:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> CostWeights:
         """Inverse of :meth:`to_dict`."""
-        unknown = set(data) - set(cls.__dataclass_fields__)
-        if unknown:
-            valid = sorted(cls.__dataclass_fields__)
-            raise ConfigError(f"CostWeights: unknown keys {sorted(unknown)}; valid: {valid}.")
+        check_config_keys(cls, data)
         return cls(**data)
 
 

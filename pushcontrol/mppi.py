@@ -39,6 +39,7 @@ import torch
 
 from pushcontrol.action_space import ActionSpace
 from pushcontrol.discrete import CategoricalStrategy, RoundStrategy
+from pushdata.config import check_config_keys
 from pushdata.errors import ConfigError
 
 __all__ = ["MPPIConfig", "MPPI", "Dynamics", "RunningCost", "TerminalCost", "DISCRETE_STRATEGIES"]
@@ -138,9 +139,7 @@ class MPPIConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> MPPIConfig:
         """Inverse of :meth:`to_dict`; unknown keys raise :class:`ConfigError`."""
-        unknown = set(data) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ConfigError(f"MPPIConfig: unknown keys {sorted(unknown)}; valid: {sorted(cls.__dataclass_fields__)}.")
+        check_config_keys(cls, data)
         try:
             return cls(**data)
         except TypeError as exc:

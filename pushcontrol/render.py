@@ -32,6 +32,7 @@ import numpy as np
 from pushcontrol.errors import TaskError
 from pushcontrol.run import StepEvent
 from pushcontrol.tasks import Task
+from pushdata.config import check_config_keys
 from pushdata.errors import ConfigError, MissingDependencyError
 
 __all__ = ["CameraConfig", "Recorder", "render_frame", "save_animation", "check_animation_path", "ANIMATION_SUFFIXES"]
@@ -99,10 +100,7 @@ class CameraConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> CameraConfig:
         """Inverse of :meth:`to_dict`."""
-        unknown = set(data) - set(cls.__dataclass_fields__)
-        if unknown:
-            valid = sorted(cls.__dataclass_fields__)
-            raise ConfigError(f"CameraConfig: unknown keys {sorted(unknown)}; valid: {valid}.")
+        check_config_keys(cls, data)
         return cls(**data)
 
 

@@ -32,6 +32,7 @@ import numpy as np
 from pushcontrol.errors import TaskError
 from pushcontrol.run import RunConfig, RunResult, run_series
 from pushcontrol.tasks import get_task
+from pushdata.config import check_config_keys
 from pushdata.errors import ConfigError
 
 __all__ = [
@@ -110,10 +111,7 @@ class ReproduceConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ReproduceConfig:
         """Inverse of :meth:`to_dict`."""
-        unknown = set(data) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ConfigError(f"ReproduceConfig: unknown keys {sorted(unknown)}; "
-                              f"valid: {sorted(cls.__dataclass_fields__)}.")
+        check_config_keys(cls, data)
         kwargs = dict(data)
         if "run" in kwargs:
             kwargs["run"] = RunConfig.from_dict(kwargs["run"])

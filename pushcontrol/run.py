@@ -48,7 +48,7 @@ from pushcontrol.errors import TaskError
 from pushcontrol.metrics import PoseError, pose_distance, pose_error
 from pushcontrol.mppi import MPPI, MPPIConfig
 from pushcontrol.tasks import Task
-from pushdata.config import ActionBounds
+from pushdata.config import ActionBounds, check_config_keys
 from pushdata.errors import ConfigError, SimulationError
 
 __all__ = ["RunConfig", "RunResult", "StepEvent", "run_task", "run_series", "run_seed", "default_mppi_config",
@@ -129,9 +129,7 @@ class RunConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> RunConfig:
         """Inverse of :meth:`to_dict`."""
-        unknown = set(data) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ConfigError(f"RunConfig: unknown keys {sorted(unknown)}; valid: {sorted(cls.__dataclass_fields__)}.")
+        check_config_keys(cls, data)
         kwargs = dict(data)
         if "mppi" in kwargs:
             kwargs["mppi"] = MPPIConfig.from_dict(kwargs["mppi"])

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from pushdata.config import check_config_keys
 from pushdata.errors import ConfigError, SimulationError
 from pushdata.io import TrajectoryRecord
 from pushdata.schema import STATUS_OK
@@ -66,10 +67,7 @@ class CollectConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> CollectConfig:
         """Inverse of :meth:`to_dict`; unknown keys raise :class:`ConfigError` listing the valid ones."""
-        known = set(cls.__dataclass_fields__)
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(f"unknown collection options {unknown}; valid: {sorted(known)}.")
+        check_config_keys(cls, data)
         return cls(**data)
 
 

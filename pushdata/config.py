@@ -18,7 +18,8 @@ import numpy as np
 
 from pushdata.errors import ConfigError
 
-__all__ = ["FRICTION_MODELS", "ActionBounds", "SimConfig"]
+__all__ = [
+    "check_config_keys","FRICTION_MODELS", "ActionBounds", "SimConfig"]
 
 FRICTION_MODELS = ("uniform_pressure", "bullet")
 """Choices of :attr:`SimConfig.friction_model`."""
@@ -59,7 +60,11 @@ def _check_xy(owner: str, name: str, value: Any) -> tuple[float, float]:
     return pair[0], pair[1]
 
 
-def _check_keys(cls: type, data: dict[str, Any]) -> None:
+def check_config_keys(cls: type, data: dict[str, Any]) -> None:
+    """Raise :class:`ConfigError` unless ``data`` is a dict whose keys are fields of dataclass ``cls``.
+
+    Unknown keys are quoted with a close valid name when there is one ("did you mean ...?").
+    """
     if not isinstance(data, dict):
         raise ConfigError(f"{cls.__name__}.from_dict expects a dict, got {type(data).__name__}.")
     known = {f.name for f in fields(cls)}
@@ -121,7 +126,7 @@ class ActionBounds:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ActionBounds:
         """Inverse of :meth:`to_dict`; raises :class:`ConfigError` on unknown keys or bad values."""
-        _check_keys(cls, data)
+        check_config_keys(cls, data)
         return cls(**data)
 
 
@@ -275,7 +280,7 @@ class SimConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> SimConfig:
         """Inverse of :meth:`to_dict`; raises :class:`ConfigError` on unknown keys or bad values."""
-        _check_keys(cls, data)
+        check_config_keys(cls, data)
         kwargs = dict(data)
         if "bounds" in kwargs and not isinstance(kwargs["bounds"], ActionBounds):
             kwargs["bounds"] = ActionBounds.from_dict(kwargs["bounds"])

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import numbers
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from pushdata.config import check_config_keys
 from pushdata.errors import ConfigError
 
 __all__ = ["TrainConfig"]
@@ -89,10 +90,7 @@ class TrainConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
         """Inverse of :meth:`to_dict`; unknown keys raise :class:`ConfigError` listing the valid ones."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(f"unknown training options {unknown}; valid: {sorted(known)}.")
+        check_config_keys(cls, data)
         return cls(**data)
 
 

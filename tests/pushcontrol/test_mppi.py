@@ -188,7 +188,7 @@ def test_config_validation_and_round_trip() -> None:
         make_config("average")
     with pytest.raises(ConfigError, match="lambda_"):
         make_config("round", lambda_=0.0)
-    with pytest.raises(ConfigError, match="unknown keys"):
+    with pytest.raises(ConfigError, match="unknown [A-Za-z]*Config keys"):
         MPPIConfig.from_dict({**config.to_dict(), "temperature": 1.0})
     with pytest.raises(ConfigError, match="noise_sigma has 3 entries"):
         MPPI(step, goal_cost, make_space(), make_config("round", noise_sigma=(1.0, 1.0, 1.0)))

@@ -143,5 +143,5 @@ def test_run_config_round_trip_and_validation() -> None:
     assert RunConfig.from_dict(json.loads(json.dumps(custom.to_dict()))) == custom
     with pytest.raises(ConfigError, match="start_noise"):
         RunConfig(start_noise=(-0.01, 0.0))
-    with pytest.raises(ConfigError, match="unknown keys"):
+    with pytest.raises(ConfigError, match="unknown [A-Za-z]*Config keys"):
         RunConfig.from_dict({"horizon": 3})

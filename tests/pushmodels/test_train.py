@@ -118,7 +118,7 @@ def test_train_config_validation_and_round_trip() -> None:
         TrainConfig(batch_size=1)
     with pytest.raises(ConfigError, match=r"val_fraction must be in \(0.0, 0.9\]"):
         TrainConfig(val_fraction=0.0)
-    with pytest.raises(ConfigError, match="unknown training options"):
+    with pytest.raises(ConfigError, match="unknown TrainConfig keys .epoch. .did you mean .epochs"):
         TrainConfig.from_dict({"epoch": 3})
 
 
