@@ -41,6 +41,7 @@ from pushcontrol.action_space import ActionSpace
 from pushcontrol.discrete import CategoricalStrategy, RoundStrategy
 from pushdata.config import check_config_keys
 from pushdata.errors import ConfigError
+from pushmodels.devices import resolve_device
 
 __all__ = ["MPPIConfig", "MPPI", "Dynamics", "RunningCost", "TerminalCost", "DISCRETE_STRATEGIES"]
 
@@ -54,17 +55,6 @@ TerminalCost = Callable[[torch.Tensor], torch.Tensor]
 DISCRETE_STRATEGIES = ("round", "categorical")
 _DTYPES = {"float32": torch.float32, "float64": torch.float64}
 _BAD_COST = 1e12  # replaces NaN / inf costs so a diverging sample simply gets no weight
-
-
-def check_device(device: str) -> torch.device:
-    """Parse a torch device name; raise :class:`ConfigError` if it is malformed or not available here."""
-    try:
-        parsed = torch.device(device)
-    except (RuntimeError, TypeError) as exc:
-        raise ConfigError(f"device {device!r} is not a torch device name; use 'cpu' or 'cuda' ({exc}).") from exc
-    if parsed.type == "cuda" and not torch.cuda.is_available():
-        raise ConfigError(f"device {device!r} needs CUDA, which this torch build or machine lacks; use 'cpu'.")
-    return parsed
 
 
 @dataclass(frozen=True)
@@ -127,7 +117,7 @@ class MPPIConfig:
         for ok, message in checks:
             if not ok:
                 raise ConfigError(f"MPPIConfig: {message}.")
-        check_device(self.device)
+        resolve_device(self.device)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON dict of every field."""

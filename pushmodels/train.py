@@ -36,6 +36,7 @@ from pushmodels.checkpoint import (
 )
 from pushmodels.config import TrainConfig
 from pushmodels.data import TransitionArrays, dataset_info, read_transitions, split_by_trajectory
+from pushmodels.devices import resolve_device
 from pushmodels.loss import point_errors
 from pushmodels.plots import loss_curve_png
 from pushmodels.poses import relative_pose
@@ -88,16 +89,6 @@ def seeded(seed: int, device: str | torch.device = "cpu") -> Iterator[None]:
     with torch.random.fork_rng(devices=devices):
         torch.manual_seed(seed)
         yield
-
-
-def _device(name: str) -> torch.device:
-    try:
-        device = torch.device(name)
-    except (RuntimeError, ValueError) as exc:
-        raise ConfigError(f"device {name!r} is not a torch device name ({exc}); use 'cpu' or 'cuda'.") from exc
-    if device.type == "cuda" and not torch.cuda.is_available():
-        raise ConfigError(f"device {name!r} was asked for but CUDA is not available; use device='cpu'.")
-    return device
 
 
 def _tensors(model: DynamicsModel, arrays: TransitionArrays, device: torch.device) -> tuple[torch.Tensor, ...]:
@@ -222,7 +213,7 @@ def train(
     arrays = read_transitions(dataset)
     train_ids, val_ids = split_by_trajectory(arrays.trajectory, config.val_fraction, config.split_seed)
     train_arrays, val_arrays = arrays.select(train_ids), arrays.select(val_ids)
-    device = _device(config.device)
+    device = resolve_device(config.device)
     threads = torch.get_num_threads()
     callbacks: list[Callback] = [callback] if callback is not None else []
     bar = None
