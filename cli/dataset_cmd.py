@@ -60,13 +60,20 @@ def build_command(
         target = _target(out, resolved.name, several=len(shapes) > 1, sharded=shard_size is not None)
         failed = 0
         with progress_bar(f"pushing {resolved.name}") as bar:
+            def on_start(left: int, target: Path = target) -> None:
+                if left < trajectories:
+                    typer.echo(f"resuming {target}: {trajectories - left} of {trajectories} trajectories are "
+                               f"already on disk, {left} to collect", err=True)
+                if left:
+                    bar.start(left)
+
             def on_trajectory(record: object) -> None:
                 nonlocal failed
                 failed += getattr(record, "status", "ok") != "ok"
                 bar.advance(info=f"failed {failed}")
 
             path = build_dataset(resolved, target, config, SimConfig(), shard_size=shard_size, backend=backend,
-                                 address=address, progress=on_trajectory, on_start=bar.start, command=command,
+                                 address=address, progress=on_trajectory, on_start=on_start, command=command,
                                  overwrite=overwrite)
         ds = load(path, validate=False)
         typer.echo(f"wrote {path}: {ds.n_trajectories} trajectories, {ds.n_transitions} transitions, "
