@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 from PIL import Image
@@ -13,13 +15,7 @@ from pushctl.main import app
 from pushmodels import pretrained_path
 
 runner = CliRunner()
-
-
-def _one_error_line(result) -> str:  # type: ignore[no-untyped-def]
-    assert result.exit_code == 1, result.output
-    lines = [line for line in result.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1 and lines[0].startswith("Error: "), result.stderr
-    return lines[0]
+ErrorLine = Callable[[Any], str]  # the `one_error_line` fixture of conftest.py
 
 
 @pytest.mark.slow
@@ -41,23 +37,23 @@ def test_run_prints_progress_a_table_and_the_success_count(tmp_path: Path) -> No
         assert image.format == "PNG"
 
 
-def test_bad_task_bad_files_and_wrong_checkpoint_are_one_line(tmp_path: Path) -> None:
-    line = _one_error_line(runner.invoke(app, ["control", "run", "--task", "fowrard"]))
+def test_bad_task_bad_files_and_wrong_checkpoint_are_one_line(tmp_path: Path, one_error_line: ErrorLine) -> None:
+    line = one_error_line(runner.invoke(app, ["control", "run", "--task", "fowrard"]))
     assert "unknown task 'fowrard'" in line and "forward" in line
-    line = _one_error_line(runner.invoke(app, ["control", "run", "--task", str(tmp_path / "missing.toml")]))
+    line = one_error_line(runner.invoke(app, ["control", "run", "--task", str(tmp_path / "missing.toml")]))
     assert "does not exist" in line
     broken = tmp_path / "broken.toml"
     broken.write_text("name = 'x'\nstart = [0.5, 0.0]\ngoal = [0.5, 0.1, 0.0]\n")
-    assert "start must be a list of 3 numbers" in _one_error_line(runner.invoke(app, ["control", "run", "--task",
+    assert "start must be a list of 3 numbers" in one_error_line(runner.invoke(app, ["control", "run", "--task",
                                                                                       str(broken)]))
-    line = _one_error_line(runner.invoke(app, ["control", "run", "--shape", "U", "--checkpoint",
+    line = one_error_line(runner.invoke(app, ["control", "run", "--shape", "U", "--checkpoint",
                                                str(pretrained_path("deep-L"))]))
     assert "trained for shape 'L', not for 'U'" in line
-    line = _one_error_line(runner.invoke(app, ["control", "run", "--render", "run.avi"]))
+    line = one_error_line(runner.invoke(app, ["control", "run", "--render", "run.avi"]))
     assert ".gif or .mp4" in line
-    line = _one_error_line(runner.invoke(app, ["control", "run", "--strategy", "nearest", "--task", "rotate"]))
+    line = one_error_line(runner.invoke(app, ["control", "run", "--strategy", "nearest", "--task", "rotate"]))
     assert "discrete_strategy='nearest'" in line
-    _one_error_line(runner.invoke(app, ["reproduce", "--shapes", "U,Q", "--runs", "1"]))
+    one_error_line(runner.invoke(app, ["reproduce", "--shapes", "U,Q", "--runs", "1"]))
 
 
 def test_tasks_lists_the_papers_tasks() -> None:
@@ -80,18 +76,18 @@ def test_reproduce_on_a_tiny_grid_writes_the_tables(tmp_path: Path) -> None:
     assert same.exit_code == 0 and "--strategy" in same.stdout
 
 
-def test_bad_outputs_and_devices_fail_before_any_work(tmp_path: Path) -> None:
+def test_bad_outputs_and_devices_fail_before_any_work(tmp_path: Path, one_error_line: ErrorLine) -> None:
     blocker = tmp_path / "afile"
     blocker.write_text("not a folder")
-    line = _one_error_line(runner.invoke(app, ["control", "run", "--plot", str(blocker / "x.png")]))
+    line = one_error_line(runner.invoke(app, ["control", "run", "--plot", str(blocker / "x.png")]))
     assert "is a file, not a folder" in line
-    line = _one_error_line(runner.invoke(app, ["control", "run", "--render", str(blocker / "x.gif")]))
+    line = one_error_line(runner.invoke(app, ["control", "run", "--render", str(blocker / "x.gif")]))
     assert "is a file, not a folder" in line
-    line = _one_error_line(runner.invoke(app, ["control", "bench", "--tasks", "forward", "--shapes", "U",
+    line = one_error_line(runner.invoke(app, ["control", "bench", "--tasks", "forward", "--shapes", "U",
                                                "--models", "deep", "--runs", "1", "--out", str(blocker)]))
     assert "is a file" in line
     for device in ("foo", "cuda:7"):
-        assert "device" in _one_error_line(runner.invoke(app, ["control", "run", "--device", device]))
+        assert "device" in one_error_line(runner.invoke(app, ["control", "run", "--device", device]))
 
 
 @pytest.mark.slow

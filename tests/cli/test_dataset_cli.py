@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import h5py
 import numpy as np
@@ -15,6 +17,7 @@ from pushdata.io import TrajectoryRecord, write_dataset
 from pushdata.migrate import write_v0_file
 
 runner = CliRunner()
+ErrorLine = Callable[[Any], str]  # the `one_error_line` fixture of conftest.py
 
 
 def _dataset(path: Path, shape_name: str = "U", seed: int = 0) -> Path:
@@ -26,21 +29,14 @@ def _dataset(path: Path, shape_name: str = "U", seed: int = 0) -> Path:
     return write_dataset(path, shape, records, seed=seed, sim_config={}, collect_config={})
 
 
-def _one_error_line(result) -> str:  # type: ignore[no-untyped-def]
-    assert result.exit_code == 1, result.output
-    lines = [line for line in result.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1 and lines[0].startswith("Error: "), result.stderr
-    return lines[0]
-
-
 def test_shape_show_writes_a_png() -> None:
     result = runner.invoke(app, ["shape", "show", "M", "--out", "M.png"])
     assert result.exit_code == 0, result.output
     assert Path("M.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_unknown_shape_is_one_clear_line() -> None:
-    line = _one_error_line(runner.invoke(app, ["shape", "show", "Y"]))
+def test_unknown_shape_is_one_clear_line(one_error_line: ErrorLine) -> None:
+    line = one_error_line(runner.invoke(app, ["shape", "show", "Y"]))
     assert "unknown shape 'Y'" in line and "U" in line
 
 
@@ -61,15 +57,15 @@ def test_validate_exit_codes() -> None:
     assert result.exit_code == 1 and "integer" in result.stderr
 
 
-def test_missing_and_corrupt_files_are_one_line() -> None:
-    assert "does not exist" in _one_error_line(runner.invoke(app, ["dataset", "info", "nope.h5"]))
+def test_missing_and_corrupt_files_are_one_line(one_error_line: ErrorLine) -> None:
+    assert "does not exist" in one_error_line(runner.invoke(app, ["dataset", "info", "nope.h5"]))
     Path("junk.h5").write_bytes(b"not hdf5 at all")
-    assert "corrupt" in _one_error_line(runner.invoke(app, ["dataset", "info", "junk.h5"]))
+    assert "corrupt" in one_error_line(runner.invoke(app, ["dataset", "info", "junk.h5"]))
 
 
-def test_merge_refuses_other_shapes_and_keeps_files() -> None:
+def test_merge_refuses_other_shapes_and_keeps_files(one_error_line: ErrorLine) -> None:
     u, l = _dataset(Path("u.h5"), "U"), _dataset(Path("l.h5"), "L")
-    line = _one_error_line(runner.invoke(app, ["dataset", "merge", str(u), str(l), "--out", "m.h5"]))
+    line = one_error_line(runner.invoke(app, ["dataset", "merge", str(u), str(l), "--out", "m.h5"]))
     assert "shapes differ" in line and not Path("m.h5").exists()
     other = _dataset(Path("u2.h5"), "U", seed=5)
     result = runner.invoke(app, ["dataset", "merge", str(u), str(other), "--out", "m.h5"])
@@ -77,19 +73,19 @@ def test_merge_refuses_other_shapes_and_keeps_files() -> None:
     assert "6 trajectories" in result.stdout
 
 
-def test_upgrade_old_file() -> None:
+def test_upgrade_old_file(one_error_line: ErrorLine) -> None:
     shape = get_shape("U")
     record = TrajectoryRecord(np.array([[0.5, 0, 0], [0.52, 0, 0.1]]), np.array([[3, 0, 0.02]]), "ok", 0, 0)
     old = write_v0_file(Path("old.h5"), shape, [record])
-    assert "pushctl dataset upgrade" in _one_error_line(runner.invoke(app, ["dataset", "info", str(old)]))
+    assert "pushctl dataset upgrade" in one_error_line(runner.invoke(app, ["dataset", "info", str(old)]))
     result = runner.invoke(app, ["dataset", "upgrade", str(old), "--out", "new.h5"])
     assert result.exit_code == 0, result.output
     assert runner.invoke(app, ["dataset", "validate", "new.h5"]).exit_code == 0
 
 
-def test_bad_option_values_exit_non_zero() -> None:
+def test_bad_option_values_exit_non_zero(one_error_line: ErrorLine) -> None:
     result = runner.invoke(app, ["dataset", "build", "--shape", "U", "--trajectories", "0"])
-    assert "trajectories must be an integer >= 1" in _one_error_line(result)
+    assert "trajectories must be an integer >= 1" in one_error_line(result)
 
 
 def test_build_several_shapes_in_one_call_with_a_shapes_folder() -> None:
@@ -104,7 +100,7 @@ def test_build_several_shapes_in_one_call_with_a_shapes_folder() -> None:
     assert "wrote multi/tee.h5: 2 trajectories" in result.stdout
 
 
-def test_bad_backend_is_one_line_and_leaves_nothing_behind() -> None:
+def test_bad_backend_is_one_line_and_leaves_nothing_behind(one_error_line: ErrorLine) -> None:
     result = runner.invoke(app, ["dataset", "build", "--shape", "U", "--backend", "spark", "--out", "x.h5"])
-    assert "unknown backend 'spark'" in _one_error_line(result)
+    assert "unknown backend 'spark'" in one_error_line(result)
     assert list(Path(".").iterdir()) == []

@@ -3,20 +3,16 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from typer.testing import CliRunner
 
 from pushctl.main import app
 
 runner = CliRunner()
-
-
-def _one_error_line(result) -> str:  # type: ignore[no-untyped-def]
-    assert result.exit_code == 1, result.output
-    lines = [line for line in result.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1 and lines[0].startswith("Error: "), result.stderr
-    return lines[0]
+ErrorLine = Callable[[Any], str]  # the `one_error_line` fixture of conftest.py
 
 
 def test_list_shows_the_six_pretrained_models() -> None:
@@ -27,7 +23,7 @@ def test_list_shows_the_six_pretrained_models() -> None:
     assert all(r["best_val_loss_mm"] < 18 for r in records.values())  # at or below the paper's curves
 
 
-def test_train_then_eval_then_compare(small_dataset_path: Path) -> None:
+def test_train_then_eval_then_compare(small_dataset_path: Path, one_error_line: ErrorLine) -> None:
     result = runner.invoke(app, ["zoo", "train", "--model", "baseline", "--dataset", str(small_dataset_path),
                                  "--epochs", "3", "--out", "ck/baseline-U"])
     assert result.exit_code == 0, result.output
@@ -36,7 +32,7 @@ def test_train_then_eval_then_compare(small_dataset_path: Path) -> None:
     assert len(Path("ck/baseline-U/history.csv").read_text().splitlines()) == 1 + 3
     again = runner.invoke(app, ["zoo", "train", "--model", "baseline", "--dataset", str(small_dataset_path),
                                 "--epochs", "3", "--out", "ck/baseline-U"])
-    assert "not empty" in _one_error_line(again)  # nothing already written is replaced without --overwrite
+    assert "not empty" in one_error_line(again)  # nothing already written is replaced without --overwrite
     report = json.loads(runner.invoke(app, ["zoo", "eval", "ck/baseline-U", "--json"]).stdout)
     assert report["split"] == "validation" and report["one_step"]["point_error_mm"]["mean"] > 0
     compared = runner.invoke(app, ["zoo", "compare", "ck/baseline-U", "deep-U", "--dataset", str(small_dataset_path),
@@ -45,14 +41,14 @@ def test_train_then_eval_then_compare(small_dataset_path: Path) -> None:
     assert Path("cmp.png").stat().st_size > 0 and len(Path("cmp.csv").read_text().splitlines()) == 3
 
 
-def test_a_checkpoint_for_another_shape_is_refused(small_dataset_path: Path) -> None:
-    line = _one_error_line(runner.invoke(app, ["zoo", "eval", "deep-L", "--dataset", str(small_dataset_path)]))
+def test_a_checkpoint_for_another_shape_is_refused(small_dataset_path: Path, one_error_line: ErrorLine) -> None:
+    line = one_error_line(runner.invoke(app, ["zoo", "eval", "deep-L", "--dataset", str(small_dataset_path)]))
     assert "shape" in line
 
 
-def test_unknown_zoo_name_and_bad_options_are_one_line(small_dataset_path: Path) -> None:
-    assert "Did you mean" in _one_error_line(runner.invoke(app, ["zoo", "eval", "deep-X"]))
+def test_unknown_zoo_name_and_bad_options_are_one_line(small_dataset_path: Path, one_error_line: ErrorLine) -> None:
+    assert "Did you mean" in one_error_line(runner.invoke(app, ["zoo", "eval", "deep-X"]))
     bad = runner.invoke(app, ["zoo", "train", "--model", "transformer", "--dataset", str(small_dataset_path)])
-    assert "unknown model" in _one_error_line(bad)
-    assert "does not exist" in _one_error_line(runner.invoke(app, ["zoo", "train", "--dataset", "missing.h5"]))
+    assert "unknown model" in one_error_line(bad)
+    assert "does not exist" in one_error_line(runner.invoke(app, ["zoo", "train", "--dataset", "missing.h5"]))
     assert not Path("checkpoints").exists()
