@@ -14,8 +14,8 @@ from pathlib import Path
 import typer
 
 from pushctl._errors import user_errors
-from pushdata.plotting import plot_shape
 from pushdata.shapes import get_shape, list_shapes
+from pushdata.shapes.plotting import plot_shape
 
 app = typer.Typer(help="Inspect built-in and user shapes.", no_args_is_help=True)
 

@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from pushdata.config import ActionBounds
 from pushdata.errors import ConfigError
 from pushdata.shapes import Shape
+from pushdata.sim.config import ActionBounds
 
 __all__ = ["ActionSpace", "push_action_space"]
 
@@ -172,7 +172,7 @@ def push_action_space(shape: Shape, bounds: ActionBounds | None = None) -> Actio
 
     Args:
         shape: the pushed shape; its unreachable perimeter points are never sampled.
-        bounds: ranges of ``phi`` and ``l`` (the simulator's :class:`~pushdata.config.ActionBounds` by
+        bounds: ranges of ``phi`` and ``l`` (the simulator's :class:`~pushdata.sim.ActionBounds` by
             default; pass tighter ones to keep MPPI inside the range the model was trained on).
 
     Returns:

@@ -17,8 +17,8 @@ import numpy as np
 from pushcontrol.errors import TaskError
 from pushcontrol.run import RunResult
 from pushcontrol.tasks import WORKSPACE_HIGH, WORKSPACE_LOW, Task
-from pushdata.geometry import body_to_world
 from pushdata.shapes import Shape
+from pushdata.shapes.polygon import body_to_world
 
 __all__ = ["plot_runs", "check_plot_path", "PLOT_SUFFIXES"]
 

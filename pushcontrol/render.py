@@ -179,7 +179,7 @@ class Recorder:
     def _goal_body(self, shape: Any, goal: tuple[float, float, float]) -> int:
         import trimesh
 
-        from pushdata.geometry import triangulate
+        from pushdata.shapes.polygon import triangulate
 
         p, c = self._p, self._client
         plate = trimesh.creation.extrude_triangulation(shape.polygon_body, np.array(triangulate(shape.polygon_body)),

@@ -48,8 +48,9 @@ from pushcontrol.errors import TaskError
 from pushcontrol.metrics import PoseError, pose_distance, pose_error
 from pushcontrol.mppi import MPPI, MPPIConfig
 from pushcontrol.tasks import Task
-from pushdata.config import ActionBounds, check_config_keys
+from pushdata.config import check_config_keys
 from pushdata.errors import ConfigError, SimulationError
+from pushdata.sim.config import ActionBounds
 
 __all__ = ["RunConfig", "RunResult", "StepEvent", "run_task", "run_series", "run_seed", "default_mppi_config",
            "RUN_REASONS", "CONTACT_TOLERANCE"]

@@ -46,10 +46,10 @@ from typing import Any
 import numpy as np
 
 from pushcontrol.errors import TaskError
-from pushdata.config import SimConfig
 from pushdata.errors import unknown_name_message
-from pushdata.geometry import wrap_angle
 from pushdata.shapes import Shape
+from pushdata.shapes.polygon import wrap_angle
+from pushdata.sim.config import SimConfig
 
 __all__ = [
     "Obstacle",

@@ -1,8 +1,18 @@
 """pushdata: shapes, the PyBullet Panda pushing simulator, and the versioned HDF5 dataset format.
 
-This package never imports torch.
+Subpackages, one job each:
+
+- :mod:`pushdata.shapes`: the :class:`Shape` and polygon geometry (what is pushed).
+- :mod:`pushdata.sim`: :class:`PushSim`, the Panda pushing simulator, and its :class:`SimConfig`.
+- :mod:`pushdata.format`: the dataset file format, readers (:func:`load`), writer, validation, shards.
+- :mod:`pushdata.collect`: seeded, resumable dataset builds on local workers or Ray.
+
+This package never imports torch. The simulator and the collector (PyBullet) load on first use.
 """
 
+from typing import Any
+
+from pushdata._version import __version__
 from pushdata.errors import (
     ActionError,
     ConfigError,
@@ -12,30 +22,25 @@ from pushdata.errors import (
     ShapeError,
     SimulationError,
 )
-from pushdata.io import Dataset, load
+from pushdata.format import Dataset, DatasetLike, ShardedDataset, load, merge_datasets
 from pushdata.shapes import Shape, get_shape, list_shapes
+from pushdata.sim.config import ActionBounds, SimConfig
 
-__version__ = "0.1.0"
+
+_LAZY = {
+    "PushSim": "pushdata.sim.simulator",
+    "PushResult": "pushdata.sim.simulator",
+    "CollectConfig": "pushdata.collect.trajectory",
+    "build_dataset": "pushdata.collect.build",
+}
 
 
-def __getattr__(name: str):  # type: ignore[no-untyped-def]
-    """Lazy exports: the simulator pulls in PyBullet, which is only loaded when first used."""
-    if name in ("PushSim", "PushResult"):
-        from pushdata import sim
+def __getattr__(name: str) -> Any:
+    """Lazy exports: the simulator and the collector pull in PyBullet, loaded only when first used."""
+    if name in _LAZY:
+        import importlib
 
-        return getattr(sim, name)
-    if name in ("SimConfig", "ActionBounds"):
-        from pushdata import config
-
-        return getattr(config, name)
-    if name in ("CollectConfig",):
-        from pushdata.collect import CollectConfig
-
-        return CollectConfig
-    if name in ("build_dataset", "merge_datasets", "ShardedDataset"):
-        from pushdata import shards
-
-        return getattr(shards, name)
+        return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'pushdata' has no attribute {name!r}")
 
 
@@ -43,22 +48,23 @@ __all__ = [
     "ActionBounds",
     "ActionError",
     "CollectConfig",
-    "PushResult",
-    "PushSim",
-    "ShardedDataset",
-    "SimConfig",
-    "build_dataset",
-    "merge_datasets",
     "ConfigError",
     "Dataset",
     "DatasetError",
+    "DatasetLike",
+    "PushResult",
+    "PushSim",
     "PushctlError",
     "SchemaVersionError",
     "Shape",
     "ShapeError",
+    "ShardedDataset",
+    "SimConfig",
     "SimulationError",
+    "__version__",
+    "build_dataset",
     "get_shape",
     "list_shapes",
     "load",
-    "__version__",
+    "merge_datasets",
 ]

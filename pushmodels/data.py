@@ -8,14 +8,14 @@ from pathlib import Path
 import numpy as np
 
 from pushdata.errors import DatasetError
-from pushdata.io import Dataset
+from pushdata.format.protocol import DatasetLike
 
 __all__ = ["TransitionArrays", "read_transitions", "split_by_trajectory", "dataset_info"]
 
 
 @dataclass(frozen=True)
 class TransitionArrays:
-    """Valid transitions of a dataset (``N`` rows, world frame, float64; see :class:`pushdata.io.Transitions`).
+    """Valid transitions of a dataset (``N`` rows, world frame, float64; see :class:`pushdata.format.records.Transitions`).
 
     Attributes:
         state, action, next_state: ``(N, 3)``; trajectory, step: ``(N,)`` int64.
@@ -37,7 +37,7 @@ class TransitionArrays:
                                 self.trajectory[mask], self.step[mask])
 
 
-def read_transitions(dataset: Dataset) -> TransitionArrays:
+def read_transitions(dataset: DatasetLike) -> TransitionArrays:
     """All valid transitions of an opened dataset, without clouds; refuses an empty dataset."""
     t = dataset.transitions(clouds=False)
     if len(t) == 0:
@@ -72,7 +72,7 @@ def split_by_trajectory(
     return np.sort(shuffled[n_val:]), np.sort(shuffled[:n_val])
 
 
-def dataset_info(dataset: Dataset, checkpoint_dir: str | Path | None = None) -> dict[str, object]:
+def dataset_info(dataset: DatasetLike, checkpoint_dir: str | Path | None = None) -> dict[str, object]:
     """Provenance of a dataset for ``config.json``: path, SHA-256, schema version, sizes and seed.
 
     ``path_from_checkpoint`` (the dataset's path relative to ``checkpoint_dir``) lets a checkpoint find its

@@ -20,8 +20,8 @@ import numpy as np
 import torch
 
 from pushdata.errors import DatasetError
-from pushdata.io import Dataset
-from pushdata.io import load as load_dataset
+from pushdata.format.loader import load as load_dataset
+from pushdata.format.protocol import DatasetLike
 from pushmodels.checkpoint import Checkpoint, load_checkpoint, shapes_match
 from pushmodels.data import TransitionArrays, read_transitions
 from pushmodels.errors import CheckpointError
@@ -101,8 +101,8 @@ def _summary(errors: dict[str, np.ndarray]) -> dict[str, dict[str, float]]:
 
 
 def _resolve(
-    checkpoint: Checkpoint, dataset: str | Path | Dataset | None
-) -> tuple[Dataset, TransitionArrays, str]:
+    checkpoint: Checkpoint, dataset: str | Path | DatasetLike | None
+) -> tuple[DatasetLike, TransitionArrays, str]:
     recorded = checkpoint.meta.get("dataset") or {}
     if dataset is None:
         if "path" not in recorded:
@@ -120,7 +120,7 @@ def _resolve(
             raise DatasetError(f"{str(path)!r} changed since checkpoint {str(checkpoint.path)!r} was trained on it "
                                "(SHA-256 differs), so its validation split is unknown; pass the dataset explicitly "
                                "to evaluate on all of it.")
-    elif not isinstance(dataset, Dataset):
+    elif isinstance(dataset, (str, Path)):
         dataset = load_dataset(dataset)
     if not shapes_match(dataset.shape, checkpoint.shape):
         raise CheckpointError(f"checkpoint {str(checkpoint.path)!r} was trained for shape {checkpoint.shape.name!r}, "
@@ -177,7 +177,7 @@ def _rollouts(checkpoint: Checkpoint, arrays: TransitionArrays, batch_size: int)
 
 def evaluate(
     checkpoint: str | Path | Checkpoint,
-    dataset: str | Path | Dataset | None = None,
+    dataset: str | Path | DatasetLike | None = None,
     *,
     device: str | None = None,
     batch_size: int = 4096,
@@ -187,7 +187,7 @@ def evaluate(
     Args:
         checkpoint: a checkpoint folder or a loaded :class:`Checkpoint`.
         dataset: ``None`` for the checkpoint's training file (its held-out trajectories, checked by SHA-256);
-            a dataset path or :class:`pushdata.io.Dataset` otherwise (its validation trajectories if it is
+            a dataset path or :class:`pushdata.DatasetLike` otherwise (its validation trajectories if it is
             the training file, all trajectories if not).
         device: torch device for prediction (default CPU).
         batch_size: prediction chunk size.
@@ -213,7 +213,7 @@ def evaluate(
 
 def compare(
     checkpoints: Sequence[str | Path | Checkpoint],
-    dataset: str | Path | Dataset | None = None,
+    dataset: str | Path | DatasetLike | None = None,
     *,
     plot_path: str | Path | None = None,
     device: str | None = None,

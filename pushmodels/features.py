@@ -47,7 +47,7 @@ def input_names(n_points: int) -> list[str]:
 
 
 def wrap_angle(angle: torch.Tensor) -> torch.Tensor:
-    """Wrap angles (rad) to ``(-pi, pi]``, like :func:`pushdata.geometry.wrap_angle`."""
+    """Wrap angles (rad) to ``(-pi, pi]``, like :func:`pushdata.shapes.polygon.wrap_angle`."""
     return math.pi - torch.remainder(math.pi - angle, 2.0 * math.pi)
 
 

@@ -23,7 +23,7 @@ import torch
 from torch.utils.data import IterableDataset, get_worker_info
 
 import pushdata
-from pushdata.io import Dataset
+from pushdata.format.reader import Dataset
 
 __all__ = ["TransitionStream"]
 
@@ -44,10 +44,10 @@ class TransitionStream(IterableDataset):
                  seed: int = 0) -> None:
         super().__init__()
         opened = pushdata.load(path, validate=False)
-        self.shard_paths = [ds.path for ds in getattr(opened, "shards", [opened])]
+        self.shard_paths = [ds.path for ds in opened.shards]
         self.batch_size, self.clouds, self.shuffle, self.seed = batch_size, clouds, shuffle, seed
         self.epoch = 0
-        shards = getattr(opened, "shards", [opened])
+        shards = opened.shards
         self.n_transitions = opened.n_transitions
         self.n_batches = sum(-(-ds.n_transitions // batch_size) for ds in shards)
 

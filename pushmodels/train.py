@@ -24,7 +24,7 @@ from typing import Any
 import torch
 
 from pushdata.errors import ConfigError
-from pushdata.io import load as load_dataset
+from pushdata.format.loader import load as load_dataset
 from pushmodels._factory import create
 from pushmodels.base import DynamicsModel
 from pushmodels.checkpoint import (

@@ -35,7 +35,7 @@ def stepping_share(shape: str, pushes: int) -> tuple[float, float]:
     import numpy as np
 
     from pushdata import get_shape
-    from pushdata.collect import CollectConfig, collect_trajectory
+    from pushdata.collect.trajectory import CollectConfig, collect_trajectory
     from pushdata.sim import PushSim
 
     config = CollectConfig(trajectories=pushes // 10, steps=10, seed=99)

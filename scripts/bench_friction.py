@@ -14,8 +14,8 @@ import math
 import numpy as np
 
 from pushdata import get_shape
-from pushdata.config import FRICTION_MODELS, SimConfig
 from pushdata.sim import PushSim
+from pushdata.sim.config import FRICTION_MODELS, SimConfig
 
 
 def main() -> None:

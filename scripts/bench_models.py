@@ -28,7 +28,8 @@ import numpy as np
 import torch
 
 import pushmodels
-from pushdata.io import TrajectoryRecord, write_dataset
+from pushdata.format.records import TrajectoryRecord
+from pushdata.format.writer import write_dataset
 from pushdata.shapes import get_shape
 
 

@@ -36,8 +36,8 @@ import numpy as np
 import torch
 
 from pushcontrol import MPPI, ActionSpace, MPPIConfig, TaskCost, get_task, push_action_space
-from pushdata.config import ActionBounds
 from pushdata.shapes import Shape, get_shape
+from pushdata.sim.config import ActionBounds
 
 K, T = 1000, 10
 SIGMA = (4.0, 0.3, 0.02)  # p (indices), phi (rad), l (m)

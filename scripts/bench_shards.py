@@ -39,8 +39,9 @@ print(f"{t_open:.3f} {rss_open:.0f} {t_iter:.2f} {rss:.0f} {rows}")
 def write_shards(folder: Path, transitions: int, shard_trajectories: int, steps: int, seed: int) -> None:
     """Write ``transitions`` synthetic transitions as shards of ``shard_trajectories`` trajectories."""
     from pushdata import get_shape
-    from pushdata.io import TrajectoryRecord, write_dataset
-    from pushdata.shards import shard_name
+    from pushdata.format.records import TrajectoryRecord
+    from pushdata.format.sharded import shard_name
+    from pushdata.format.writer import write_dataset
 
     shape = get_shape("U")
     rng = np.random.default_rng(seed)

@@ -23,10 +23,10 @@ import time
 
 import numpy as np
 
-from pushdata.config import SimConfig
 from pushdata.errors import SimulationError
 from pushdata.shapes import get_shape
 from pushdata.sim import PushSim
+from pushdata.sim.config import SimConfig
 
 
 def _random_action(shape, bounds, rng: np.random.Generator) -> np.ndarray:

@@ -20,9 +20,9 @@ def _work_in_tmp_dir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
 @pytest.fixture(scope="session")
 def small_dataset_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A real simulated U dataset (24 trajectories x 6 pushes, seed 7), built once per test session."""
-    from pushdata.collect import CollectConfig
+    from pushdata.collect.build import build_dataset
+    from pushdata.collect.trajectory import CollectConfig
     from pushdata.shapes import get_shape
-    from pushdata.shards import build_dataset
 
     out = tmp_path_factory.mktemp("data") / "U_small.h5"
     config = CollectConfig(trajectories=SMALL_TRAJECTORIES, steps=SMALL_STEPS, seed=7, workers=1)

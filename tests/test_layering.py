@@ -37,8 +37,8 @@ def test_no_package_imports_a_package_above_it(folder: str) -> None:
 def test_pushdata_imports_without_torch() -> None:
     code = (
         "import sys, importlib, pkgutil, pushdata\n"
-        "for m in pkgutil.iter_modules(pushdata.__path__):\n"
-        "    importlib.import_module('pushdata.' + m.name)\n"
+        "for m in pkgutil.walk_packages(pushdata.__path__, 'pushdata.'):\n"
+        "    importlib.import_module(m.name)\n"
         "assert 'torch' not in sys.modules, 'pushdata pulled in torch'\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)

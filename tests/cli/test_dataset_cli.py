@@ -13,8 +13,9 @@ from typer.testing import CliRunner
 
 from pushctl.main import app
 from pushdata import get_shape
-from pushdata.io import TrajectoryRecord, write_dataset
-from pushdata.migrate import write_v0_file
+from pushdata.format.migrate import write_v0_file
+from pushdata.format.records import TrajectoryRecord
+from pushdata.format.writer import write_dataset
 
 runner = CliRunner()
 ErrorLine = Callable[[Any], str]  # the `one_error_line` fixture of conftest.py

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from pushdata.actions import push_direction_body, push_path_world, validate_action
-from pushdata.config import ActionBounds, SimConfig
 from pushdata.errors import ActionError, ConfigError
 from pushdata.shapes import Shape, get_shape
+from pushdata.sim.actions import push_direction_body, push_path_world, validate_action
+from pushdata.sim.config import ActionBounds, SimConfig
 
 
 @pytest.fixture(scope="module")

@@ -13,9 +13,11 @@ import numpy as np
 import pytest
 
 from pushdata import get_shape, load
-from pushdata.collect import CollectConfig
-from pushdata.schema import STATUS_OK
-from pushdata.shards import MANIFEST_NAME, ShardedDataset, build_dataset, merge_datasets
+from pushdata.collect.build import build_dataset
+from pushdata.collect.trajectory import CollectConfig
+from pushdata.format.merge import merge_datasets
+from pushdata.format.schema import STATUS_OK
+from pushdata.format.sharded import MANIFEST_NAME, ShardedDataset
 
 SHAPE = get_shape("U")
 

@@ -11,8 +11,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pushdata import PushctlError, get_shape
-from pushdata import schema as S
-from pushdata.io import TrajectoryRecord, load, write_dataset
+from pushdata.format import schema as S
+from pushdata.format.loader import load
+from pushdata.format.records import TrajectoryRecord
+from pushdata.format.writer import write_dataset
 
 SHAPE = get_shape("L")
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 
 from pushdata import DatasetError, SchemaVersionError, get_shape
-from pushdata import schema as S
-from pushdata.io import TrajectoryRecord, clouds_world, load, write_dataset
-from pushdata.migrate import upgrade_file, write_v0_file
-from pushdata.validate import validate_file
+from pushdata.format import schema as S
+from pushdata.format.loader import load, validate_file
+from pushdata.format.migrate import upgrade_file, write_v0_file
+from pushdata.format.records import TrajectoryRecord, clouds_world
+from pushdata.format.writer import write_dataset
 
 SHAPE = get_shape("U")
 BOUNDS = {"bounds": {"max_phi": np.pi / 2, "max_push_length": 0.1, "min_push_length": 0.0}}

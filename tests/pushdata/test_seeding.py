@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pushdata.collect import action_generator, trajectory_seed
+from pushdata.collect.trajectory import action_generator, trajectory_seed
 
 
 def test_start_pose_and_first_action_are_uncorrelated() -> None:

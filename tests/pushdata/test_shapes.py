@@ -11,8 +11,8 @@ import shapely
 from shapely.geometry import Polygon
 
 from pushdata import ShapeError, get_shape, list_shapes
-from pushdata.geometry import convex_decomposition, signed_area
 from pushdata.shapes import Shape
+from pushdata.shapes.polygon import convex_decomposition, signed_area
 
 
 @pytest.mark.parametrize("name", list_shapes())

@@ -14,13 +14,13 @@ import pytest
 import shapely
 from shapely.geometry import Polygon
 
-from pushdata.actions import push_path_world
-from pushdata.body import COLLISION_MARGIN
-from pushdata.config import SimConfig
 from pushdata.errors import ActionError, ConfigError, SimulationError
-from pushdata.geometry import body_to_world, rotation_matrix
 from pushdata.shapes import Shape, get_shape
+from pushdata.shapes.polygon import body_to_world, rotation_matrix
 from pushdata.sim import FAILURE_REASONS, PushResult, PushSim
+from pushdata.sim.actions import push_path_world
+from pushdata.sim.body import COLLISION_MARGIN
+from pushdata.sim.config import SimConfig
 
 CENTRE = np.array([0.55, 0.0, 0.0])
 
@@ -329,7 +329,7 @@ def test_step_result_and_stats(sim: PushSim, shape: Shape) -> None:
 
 # ---------------------------------------------------------------------- building blocks
 def test_trapezoid_profile_reaches_the_end_at_rest() -> None:
-    from pushdata.panda import TrapezoidProfile
+    from pushdata.sim.panda import TrapezoidProfile
 
     long = TrapezoidProfile(0.1, speed=0.25, acceleration=2.5)
     assert long.duration == pytest.approx(0.1 / 0.25 + 0.25 / 2.5)
@@ -341,7 +341,7 @@ def test_trapezoid_profile_reaches_the_end_at_rest() -> None:
 
 
 def test_footprint_cells_cover_the_area_around_the_centroid(shape: Shape) -> None:
-    from pushdata.body import footprint_cells
+    from pushdata.sim.body import footprint_cells
 
     points, weights = footprint_cells(shape, 100)
     assert 80 <= len(points) <= 160 and weights.sum() == pytest.approx(1.0)

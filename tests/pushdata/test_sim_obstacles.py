@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from shapely.geometry import Polygon
 
-from pushdata import schema
 from pushdata.errors import ConfigError, SimulationError
-from pushdata.geometry import body_to_world
+from pushdata.format import schema
 from pushdata.shapes import Shape, get_shape
+from pushdata.shapes.polygon import body_to_world
 from pushdata.sim import FAILURE_REASONS, PushSim
 
 START = np.array([0.55, 0.0, 0.0])

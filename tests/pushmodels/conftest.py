@@ -19,9 +19,9 @@ QUICK = {"epochs": 60, "batch_size": 32, "lr": 3e-3, "seed": 1}
 @pytest.fixture(scope="session")
 def medium_dataset_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A real simulated U dataset (100 trajectories x 8 pushes, seed 3)."""
-    from pushdata.collect import CollectConfig
+    from pushdata.collect.build import build_dataset
+    from pushdata.collect.trajectory import CollectConfig
     from pushdata.shapes import get_shape
-    from pushdata.shards import build_dataset
 
     out = tmp_path_factory.mktemp("data") / "U_medium.h5"
     return build_dataset(get_shape("U"), out, CollectConfig(trajectories=100, steps=8, seed=3, workers=1))

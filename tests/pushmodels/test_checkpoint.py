@@ -12,7 +12,7 @@ import pytest
 import torch
 
 import pushmodels
-from pushdata.io import load
+from pushdata.format.loader import load
 from pushdata.shapes import get_shape
 from pushmodels import CheckpointError, load_checkpoint
 from pushmodels.checkpoint import checkpoint_meta, save_checkpoint

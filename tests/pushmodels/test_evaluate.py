@@ -9,7 +9,7 @@ import pytest
 
 import pushmodels
 from pushdata.errors import DatasetError
-from pushdata.io import load
+from pushdata.format.loader import load
 
 
 @pytest.mark.slow
@@ -62,7 +62,8 @@ def test_rollout_errors_accumulate_with_the_horizon(deep_checkpoint: Path) -> No
 
 
 def test_evaluate_refuses_a_dataset_of_another_shape(deep_checkpoint: Path, tmp_path: Path) -> None:
-    from pushdata.io import TrajectoryRecord, write_dataset
+    from pushdata.format.records import TrajectoryRecord
+    from pushdata.format.writer import write_dataset
     from pushdata.shapes import get_shape
 
     shape = get_shape("L")

@@ -9,8 +9,8 @@ import pytest
 import torch
 
 from pushdata.errors import ActionError, ConfigError
-from pushdata.geometry import body_to_world
 from pushdata.shapes import get_shape
+from pushdata.shapes.polygon import body_to_world
 from pushmodels.features import (
     check_actions,
     check_states,

@@ -9,8 +9,9 @@ import torch
 from torch.utils.data import DataLoader
 
 from pushdata import get_shape
-from pushdata.io import TrajectoryRecord, write_dataset
-from pushdata.shards import shard_name
+from pushdata.format.records import TrajectoryRecord
+from pushdata.format.sharded import shard_name
+from pushdata.format.writer import write_dataset
 from pushmodels.stream import TransitionStream
 
 

@@ -13,7 +13,7 @@ import torch
 import pushdata
 import pushmodels
 from pushdata.errors import ConfigError, DatasetError
-from pushdata.io import load
+from pushdata.format.loader import load
 from pushmodels import CheckpointError, TrainConfig, TrainResult, train
 from pushmodels.data import read_transitions, split_by_trajectory
 from pushmodels.evaluate import pose_errors

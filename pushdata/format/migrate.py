@@ -17,10 +17,11 @@ from typing import Any
 import h5py
 import numpy as np
 
-from pushdata import schema as S
 from pushdata.errors import DatasetError, SchemaVersionError
-from pushdata.io import TrajectoryRecord, write_dataset
-from pushdata.shapes import Shape
+from pushdata.format import schema as S
+from pushdata.format.records import TrajectoryRecord, clouds_world
+from pushdata.format.writer import write_dataset
+from pushdata.shapes.shape import Shape
 
 __all__ = ["upgrade_file", "write_v0_file"]
 
@@ -73,8 +74,6 @@ def upgrade_file(path: str | Path, out: str | Path | None = None, *, overwrite: 
 
 def write_v0_file(path: str | Path, shape: Shape, records: list[TrajectoryRecord], seed: int = 0) -> Path:
     """Write records in the old ``0.1.0`` flat layout (used by tests of the upgrade path)."""
-    from pushdata.io import clouds_world
-
     rows = [(r.states[i], r.actions[i], r.states[i + 1], r.index) for r in records for i in range(len(r.actions))]
     x_t = np.array([r[0] for r in rows])
     x_t1 = np.array([r[2] for r in rows])

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pushdata.shapes import Shape
+from pushdata.shapes.shape import Shape
 
 __all__ = ["plot_shape"]
 

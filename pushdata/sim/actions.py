@@ -20,10 +20,10 @@ from typing import Any
 
 import numpy as np
 
-from pushdata.config import ActionBounds
 from pushdata.errors import ActionError
-from pushdata.geometry import rotation_matrix
-from pushdata.shapes import Shape
+from pushdata.shapes.polygon import rotation_matrix
+from pushdata.shapes.shape import Shape
+from pushdata.sim.config import ActionBounds
 
 __all__ = [
     "rod_line_world",
@@ -148,7 +148,7 @@ def approach_is_clear(shape: Shape, state: Any, action: Any, standoff: float, to
     import shapely
     from shapely.geometry import Polygon
 
-    from pushdata.geometry import body_to_world
+    from pushdata.shapes.polygon import body_to_world
 
     rod_start, _ = rod_line_world(shape, state, action, standoff)
     footprint = Polygon(body_to_world(shape.polygon_body, np.asarray(state, dtype=float)))

@@ -22,7 +22,7 @@ import numpy as np
 from shapely.geometry import LineString, Polygon
 
 from pushdata.errors import ConfigError
-from pushdata.geometry import wrap_angle
+from pushdata.shapes.polygon import wrap_angle
 
 __all__ = ["BoxObstacle", "create_obstacle_body", "max_obstacle_height", "OBSTACLE_RGBA"]
 

@@ -15,7 +15,6 @@ recorded in its status.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -23,15 +22,16 @@ import numpy as np
 
 from pushdata.config import check_config_keys
 from pushdata.errors import ConfigError, SimulationError
-from pushdata.io import TrajectoryRecord
-from pushdata.schema import STATUS_OK
-from pushdata.shapes import Shape
+from pushdata.format.records import TrajectoryRecord
+from pushdata.format.schema import STATUS_OK
+from pushdata.shapes.shape import Shape
+from pushdata.sim.actions import approach_is_clear, push_path_world, rod_line_world
 
 _REACH_M = (0.29, 0.78)
 """Radial distances (m) from the Panda's base axis that the sampler keeps the rod within (a little inside
 ``pushdata.sim.REACH_M``, so sampled pushes do not fail with ``ik_failed``)."""
 
-__all__ = ["CollectConfig", "trajectory_seed", "action_generator", "sample_action", "collect_trajectory", "collect"]
+__all__ = ["CollectConfig", "trajectory_seed", "action_generator", "sample_action", "collect_trajectory"]
 
 
 @dataclass(frozen=True)
@@ -89,8 +89,6 @@ def action_generator(seed: int, index: int) -> np.random.Generator:
 def sample_action(shape: Shape, state: np.ndarray, sim_config: Any, rng: np.random.Generator,
                   max_redraws: int = 20) -> np.ndarray:
     """Draw a random action ``[p, phi, l]`` for ``state`` (world frame), see the module docstring."""
-    from pushdata.actions import approach_is_clear, push_path_world, rod_line_world
-
     bounds = sim_config.bounds
     low, high = np.asarray(sim_config.workspace_low, float), np.asarray(sim_config.workspace_high, float)
     reach_low, reach_high = _REACH_M
@@ -136,35 +134,3 @@ def collect_trajectory(sim: Any, index: int, config: CollectConfig) -> Trajector
     return TrajectoryRecord(
         states=np.array(states), actions=np.array(actions).reshape(-1, 3), status=status, seed=seed, index=index
     )
-
-
-def collect(
-    shape: Shape,
-    config: CollectConfig,
-    sim_config: Any = None,
-    *,
-    indices: list[int] | None = None,
-    backend: str = "local",
-    address: str | None = None,
-    progress: Callable[[TrajectoryRecord], None] | None = None,
-) -> Iterator[TrajectoryRecord]:
-    """Yield the trajectories ``indices`` (default: all of the build) in order.
-
-    Args:
-        shape: the shape to push.
-        config: the build's settings; ``config.workers`` processes (or Ray actors) run in parallel.
-        sim_config: a :class:`pushdata.config.SimConfig` (default settings when None).
-        indices: which trajectories of the build to collect (for resuming and sharding).
-        backend: ``"local"`` or ``"ray"`` (see :mod:`pushdata.backends`).
-        address: Ray cluster address; None starts a local Ray instance.
-        progress: called with each finished trajectory.
-    """
-    from pushdata.backends import run_trajectories
-    from pushdata.config import SimConfig
-
-    sim_config = sim_config or SimConfig()
-    indices = list(range(config.trajectories)) if indices is None else list(indices)
-    for record in run_trajectories(shape, config, sim_config, indices, backend=backend, address=address):
-        if progress:
-            progress(record)
-        yield record

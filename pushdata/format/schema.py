@@ -2,7 +2,7 @@
 
 Schema version ``1.0.0`` (semantic versioning, independent of the package version): a reader of major version
 M reads every file of major M whose minor is not newer than its own; older majors are migrated
-(:mod:`pushdata.migrate`); newer majors are refused with :class:`~pushdata.errors.SchemaVersionError`.
+(:mod:`pushdata.format.migrate`); newer majors are refused with :class:`~pushdata.errors.SchemaVersionError`.
 
 Layout (``n_traj`` trajectories, ``n_states`` states in all, ``n_transitions = n_states - n_traj``)::
 

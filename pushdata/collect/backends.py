@@ -1,6 +1,6 @@
 """Where trajectories are collected: local worker processes (default) or a Ray cluster.
 
-Both backends yield :class:`~pushdata.io.TrajectoryRecord` objects **in the order of the requested
+Both backends yield :class:`~pushdata.format.records.TrajectoryRecord` objects **in the order of the requested
 indices**, and each trajectory is a pure function of ``(shape, sim config, build seed, index)``, so the
 data does not depend on the backend or the number of workers.
 """
@@ -8,16 +8,19 @@ data does not depend on the backend or the number of workers.
 from __future__ import annotations
 
 import multiprocessing as mp
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
+from pushdata.collect.trajectory import CollectConfig, collect_trajectory
 from pushdata.errors import ConfigError, MissingDependencyError, SimulationError
-from pushdata.io import TrajectoryRecord
-from pushdata.shapes import Shape
+from pushdata.format.records import TrajectoryRecord
+from pushdata.shapes.shape import Shape
+from pushdata.sim.config import SimConfig
+from pushdata.sim.simulator import PushSim
 
-__all__ = ["BACKENDS", "run_trajectories"]
+__all__ = ["BACKENDS", "run_trajectories", "collect"]
 
 BACKENDS = ("local", "ray")
 
@@ -26,15 +29,11 @@ _WORKER_SIM: Any = None
 
 def _init_worker(shape_dict: dict[str, Any], sim_config_dict: dict[str, Any]) -> None:
     global _WORKER_SIM
-    from pushdata.config import SimConfig
-    from pushdata.sim import PushSim
 
     _WORKER_SIM = PushSim(Shape.from_dict(shape_dict), SimConfig.from_dict(sim_config_dict))
 
 
 def _worker_collect(job: tuple[int, dict[str, Any]]) -> TrajectoryRecord:
-    from pushdata.collect import CollectConfig, collect_trajectory
-
     index, config_dict = job
     return collect_trajectory(_WORKER_SIM, index, CollectConfig.from_dict(config_dict))
 
@@ -70,11 +69,7 @@ def run_trajectories(
 
 
 def _run_local(shape: Shape, config: Any, sim_config: Any, indices: list[int]) -> Iterator[TrajectoryRecord]:
-    from pushdata.collect import collect_trajectory
-
     if config.workers == 1 or len(indices) == 1:
-        from pushdata.sim import PushSim
-
         with PushSim(shape, sim_config) as sim:
             for index in indices:
                 yield collect_trajectory(sim, index, config)
@@ -127,3 +122,32 @@ def _run_ray(shape: Shape, config: Any, sim_config: Any, indices: list[int],
             ray.kill(actor)
         if started_here:
             ray.shutdown()
+
+
+def collect(
+    shape: Shape,
+    config: CollectConfig,
+    sim_config: Any = None,
+    *,
+    indices: list[int] | None = None,
+    backend: str = "local",
+    address: str | None = None,
+    progress: Callable[[TrajectoryRecord], None] | None = None,
+) -> Iterator[TrajectoryRecord]:
+    """Yield the trajectories ``indices`` (default: all of the build) in order.
+
+    Args:
+        shape: the shape to push.
+        config: the build's settings; ``config.workers`` processes (or Ray actors) run in parallel.
+        sim_config: a :class:`pushdata.sim.SimConfig` (default settings when None).
+        indices: which trajectories of the build to collect (for resuming and sharding).
+        backend: ``"local"`` or ``"ray"`` (see :mod:`pushdata.collect.backends`).
+        address: Ray cluster address; None starts a local Ray instance.
+        progress: called with each finished trajectory.
+    """
+    sim_config = sim_config or SimConfig()
+    indices = list(range(config.trajectories)) if indices is None else list(indices)
+    for record in run_trajectories(shape, config, sim_config, indices, backend=backend, address=address):
+        if progress:
+            progress(record)
+        yield record

@@ -2,11 +2,11 @@
 
 World frame: origin at the Panda's base, ``z`` up, table surface at ``z = 0``. State ``x = [x, y, theta]``
 of the object's body frame (origin at the polygon centroid) in the world frame, ``theta`` wrapped to
-``(-pi, pi]``. Action ``u = [p, phi, l]`` (see :mod:`pushdata.actions`).
+``(-pi, pi]``. Action ``u = [p, phi, l]`` (see :mod:`pushdata.sim.actions`).
 
 How a push ``u`` is executed (:meth:`PushSim.push`):
 
-1. The paper's push line ``x_start -> x_end`` (eq. (1)-(2), :func:`~pushdata.actions.push_path_world`) is
+1. The paper's push line ``x_start -> x_end`` (eq. (1)-(2), :func:`~pushdata.sim.actions.push_path_world`) is
    computed from the current state. With ``n`` the outward normal at ``x_start`` and ``d`` the unit push
    direction (world frame), the **rod centre** moves on the parallel line ``c(s) = x_start + r n + s d``
    (``r`` the rod radius): at ``s = 0`` the rod's surface touches the contact point ``x_start``, tangent to
@@ -29,7 +29,7 @@ How a push ``u`` is executed (:meth:`PushSim.push`):
    fails with ``off_table``, one tilted by more than ``max_tilt`` with ``tipped``, one outside the
    workspace box with ``out_of_workspace``; after these the simulator must be ``reset`` or ``set_state``.
 
-**Obstacles** (:meth:`PushSim.add_obstacle`, :mod:`pushdata.obstacles`) are static boxes standing on the
+**Obstacles** (:meth:`PushSim.add_obstacle`, :mod:`pushdata.sim.obstacles`) are static boxes standing on the
 table: the object collides with them physically (a push into a box stops the object at the box, or turns it
 along it). The rod must not touch them: a push whose rod path (stand-off point to end, widened by the rod
 radius) meets an obstacle taller than the rod's lower end is refused *before anything moves* with the failure
@@ -39,7 +39,7 @@ not be placed overlapping one (``ConfigError``), and adding a box over the objec
 next push fail with ``obstacle_collision`` until the object is placed anew.
 
 Object-table friction is, by default, the exact Coulomb friction of a uniform pressure over the footprint
-(:class:`~pushdata.body.SupportFriction`), because PyBullet's own friction depends on the object's heading
+(:class:`~pushdata.sim.body.SupportFriction`), because PyBullet's own friction depends on the object's heading
 (``SimConfig.friction_model``). The vertical rod's tip reaches the push height between about
 :data:`REACH_M` metres from the robot's base axis.
 
@@ -59,21 +59,21 @@ from typing import Any
 import numpy as np
 from shapely.geometry import Polygon
 
-from pushdata.actions import (
+from pushdata.errors import ConfigError, SimulationError
+from pushdata.format.schema import FAILURE_REASONS
+from pushdata.shapes.polygon import body_to_world, wrap_angle
+from pushdata.shapes.shape import Shape
+from pushdata.sim.actions import (
     approach_is_clear,
     push_path_world,
     rod_contact_centre_world,
     rod_line_world,
     validate_action,
 )
-from pushdata.body import SupportFriction, create_object_body, create_table
-from pushdata.config import SimConfig
-from pushdata.errors import ConfigError, SimulationError
-from pushdata.geometry import body_to_world, wrap_angle
-from pushdata.obstacles import BoxObstacle, create_obstacle_body, max_obstacle_height
-from pushdata.panda import FINGERTIP_IN_HAND, ROD_TOP_IN_HAND, PandaArm, TrapezoidProfile
-from pushdata.schema import FAILURE_REASONS
-from pushdata.shapes import Shape
+from pushdata.sim.body import SupportFriction, create_object_body, create_table
+from pushdata.sim.config import SimConfig
+from pushdata.sim.obstacles import BoxObstacle, create_obstacle_body, max_obstacle_height
+from pushdata.sim.panda import FINGERTIP_IN_HAND, ROD_TOP_IN_HAND, PandaArm, TrapezoidProfile
 
 __all__ = ["FAILURE_REASONS", "REACH_M", "PushResult", "SimStats", "PushSim"]
 
@@ -286,7 +286,7 @@ class PushSim:
                 with the default rod).
 
         Returns:
-            The :class:`~pushdata.obstacles.BoxObstacle` with its PyBullet ``body_id``.
+            The :class:`~pushdata.sim.obstacles.BoxObstacle` with its PyBullet ``body_id``.
 
         Raises:
             ConfigError: bad values (see :meth:`BoxObstacle.checked`).

@@ -24,7 +24,7 @@ import shapely
 from shapely.geometry import LinearRing, Polygon
 
 from pushdata.errors import ShapeError, unknown_name_message
-from pushdata.geometry import orient_clockwise, polygon_centroid, signed_area
+from pushdata.shapes.polygon import orient_clockwise, polygon_centroid, signed_area
 
 __all__ = [
     "Shape",

@@ -1,7 +1,7 @@
 """PyBullet bodies of the pushed object and the table.
 
 The object's collision geometry is exact: the shape's polygon is split into convex pieces
-(:func:`pushdata.geometry.convex_decomposition`, no approximation), each piece is extruded to the shape's
+(:func:`pushdata.shapes.polygon.convex_decomposition`, no approximation), each piece is extruded to the shape's
 thickness, and the prisms form one compound PyBullet body (one convex hull per piece; no V-HACD). The
 prisms are written once to a small OBJ file in the cache folder (PyBullet's compound-of-hulls loader reads
 one ``o`` group per piece).
@@ -32,8 +32,8 @@ import shapely
 import trimesh
 from shapely.geometry import Polygon
 
-from pushdata.geometry import convex_decomposition, orient_clockwise, signed_area, triangulate
-from pushdata.shapes import Shape
+from pushdata.shapes.polygon import convex_decomposition, orient_clockwise, signed_area, triangulate
+from pushdata.shapes.shape import Shape
 
 __all__ = [
     "COLLISION_MARGIN", "cache_dir", "write_cached", "object_prisms", "planar_inertia_diagonal", "create_object_body",

@@ -1,20 +1,14 @@
-"""Reading and writing pushdata HDF5 files (layout in :mod:`pushdata.schema`).
+"""Reading one pushdata HDF5 file (layout in :mod:`pushdata.format.schema`).
 
-Writes are atomic: the file is written under a temporary name in the target folder and moved into place
-only when complete, so a crash never leaves a file that looks complete, and an existing file is never
-overwritten unless asked. Reads check the format name and schema version, and (by default) validate
-shapes, dtypes, finiteness and bounds; every problem becomes a :class:`~pushdata.errors.DatasetError`.
+Opening checks the format name and schema version, and (by default) validates shapes, dtypes, finiteness
+and bounds (:mod:`pushdata.format.validate`); every problem becomes a :class:`~pushdata.errors.DatasetError`.
+Metadata and small arrays are read on opening, point clouds on demand.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
-from collections.abc import Sequence
-from dataclasses import dataclass
-from datetime import datetime, timezone
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -22,192 +16,13 @@ from typing import Any
 import h5py
 import numpy as np
 
-from pushdata import schema as S
 from pushdata.errors import DatasetError, PushctlError, SchemaVersionError
-from pushdata.shapes import Shape
+from pushdata.format import schema as S
+from pushdata.format.records import Transitions, iter_transition_batches
+from pushdata.format.validate import validation_problems
+from pushdata.shapes.shape import Shape
 
-__all__ = ["TrajectoryRecord", "Transitions", "Dataset", "write_dataset", "load", "clouds_world"]
-
-
-@dataclass(frozen=True)
-class TrajectoryRecord:
-    """One collected trajectory, as the collector hands it to the writer.
-
-    Attributes:
-        states: ``(T+1, 3)`` world-frame states ``[x, y, theta]`` (m, rad); ``T`` may be 0.
-        actions: ``(T, 3)`` actions ``[p, phi, l]`` taken between consecutive states.
-        status: ``"ok"`` or the failure reason that ended the trajectory early.
-        seed: seed of the trajectory's random generator.
-        index: index of the trajectory in its build.
-    """
-
-    states: np.ndarray
-    actions: np.ndarray
-    status: str
-    seed: int
-    index: int
-
-
-@dataclass(frozen=True)
-class Transitions:
-    """Valid transitions as flat numpy arrays (``N`` rows; world frame, m and rad).
-
-    ``state``/``next_state`` ``(N, 3)`` float64, ``action`` ``(N, 3)`` float64 ``[p, phi, l]``,
-    ``trajectory`` and ``step`` ``(N,)`` int64, ``cloud``/``next_cloud`` ``(N, n_cloud, 2)`` float32 or None.
-    """
-
-    state: np.ndarray
-    action: np.ndarray
-    next_state: np.ndarray
-    trajectory: np.ndarray
-    step: np.ndarray
-    cloud: np.ndarray | None = None
-    next_cloud: np.ndarray | None = None
-
-    def __len__(self) -> int:
-        return len(self.state)
-
-
-def clouds_world(cloud_body: np.ndarray, states: np.ndarray) -> np.ndarray:
-    """Move the body cloud ``(N, 2)`` to the world frame for each state ``(M, 3)``; returns ``(M, N, 2)``."""
-    cos, sin = np.cos(states[:, 2]), np.sin(states[:, 2])
-    x = cloud_body[None, :, 0] * cos[:, None] - cloud_body[None, :, 1] * sin[:, None] + states[:, None, 0]
-    y = cloud_body[None, :, 0] * sin[:, None] + cloud_body[None, :, 1] * cos[:, None] + states[:, None, 1]
-    return np.stack([x, y], axis=-1)
-
-
-# ---------------------------------------------------------------------- writing
-def write_dataset(
-    path: str | Path,
-    shape: Shape,
-    trajectories: Sequence[TrajectoryRecord],
-    *,
-    seed: int,
-    sim_config: dict[str, Any],
-    collect_config: dict[str, Any],
-    command: str = "",
-    overwrite: bool = False,
-) -> Path:
-    """Write trajectories to a new dataset file, atomically.
-
-    Args:
-        path: target ``.h5`` path; its folder is created if needed.
-        shape: the pushed shape (its tables are stored in ``/shape``).
-        trajectories: the records, in build order.
-        seed: the build's seed.
-        sim_config: ``SimConfig.to_dict()`` of the simulator that made the data.
-        collect_config: the collector's settings (``CollectConfig.to_dict()``).
-        command: the shell command that built the file, for the dataset card.
-        overwrite: replace an existing file (only once the new one is complete).
-
-    Returns:
-        The path written.
-    """
-    from pushdata import __version__
-
-    path = Path(path)
-    if path.exists() and not overwrite:
-        raise DatasetError(f"{str(path)!r} already exists; choose another --out or pass --overwrite.")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    states, actions, offsets = _concatenate(trajectories)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
-    os.close(fd)
-    try:
-        with h5py.File(tmp_name, "w") as f:
-            attrs = {
-                "format": S.FORMAT_NAME,
-                "schema_version": S.SCHEMA_VERSION,
-                "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-                "package_version": __version__,
-                "seed": int(seed),
-                "command": command,
-                "shape_name": shape.name,
-                "shape": json.dumps(shape.to_dict()),
-                "sim_config": json.dumps(sim_config, sort_keys=True),
-                "collect_config": json.dumps(collect_config, sort_keys=True),
-                "n_trajectories": len(trajectories),
-                "n_transitions": len(actions),
-            }
-            f.attrs.update(attrs)
-            group = f.create_group(S.SHAPE_GROUP)
-            group.attrs.update({"thickness": shape.thickness, "mass": shape.mass, "friction": shape.friction})
-            group["polygon_body"] = shape.polygon_body
-            group["perimeter_points_body"] = shape.perimeter_points_body
-            group["perimeter_normals_body"] = shape.perimeter_normals_body
-            group["reachable"] = shape.reachable.astype(np.uint8)
-            group["cloud_body"] = shape.cloud_body
-            traj = f.create_group(S.TRAJ_GROUP)
-            traj[S.STATE_OFFSETS] = offsets
-            traj[S.STATUS] = np.array([t.status for t in trajectories], dtype=S.STATUS_DTYPE)
-            traj[S.TRAJ_SEED] = np.array([t.seed for t in trajectories], dtype=np.uint64)
-            traj[S.TRAJ_INDEX] = np.array([t.index for t in trajectories], dtype=np.int64)
-            _write_chunked(f, S.STATES, states)
-            _write_chunked(f, S.ACTIONS, actions)
-            _write_chunked(f, S.CLOUDS, clouds_world(shape.cloud_body, states).astype(np.float32))
-            f.flush()
-        with open(tmp_name, "rb") as handle:
-            os.fsync(handle.fileno())
-        make_readable(tmp_name)
-        os.replace(tmp_name, path)
-    finally:
-        if os.path.exists(tmp_name):
-            os.unlink(tmp_name)
-    return path
-
-
-def make_readable(path: str | Path) -> None:
-    """Give a file made by ``mkstemp`` (mode 0600) the permissions of an ordinary new file (0666 & ~umask)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(path, 0o666 & ~umask)
-
-
-def _concatenate(trajectories: Sequence[TrajectoryRecord]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    lengths = []
-    for t in trajectories:
-        states, actions = np.asarray(t.states), np.asarray(t.actions)
-        if states.ndim != 2 or states.shape[1] != 3 or len(states) < 1:
-            raise DatasetError(f"trajectory {t.index}: states must be (T+1, 3), got {states.shape}.")
-        if actions.shape != (len(states) - 1, 3):
-            raise DatasetError(f"trajectory {t.index}: actions must be ({len(states) - 1}, 3), got {actions.shape}.")
-        lengths.append(len(states))
-    offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
-    if not trajectories:
-        return np.zeros((0, 3)), np.zeros((0, 3)), offsets
-    states = np.concatenate([np.asarray(t.states, dtype=np.float64) for t in trajectories])
-    actions = np.concatenate([np.asarray(t.actions, dtype=np.float64).reshape(-1, 3) for t in trajectories])
-    if not (np.isfinite(states).all() and np.isfinite(actions).all()):
-        raise DatasetError("refusing to write NaN or infinite states/actions; the simulator misbehaved.")
-    return states, actions, offsets
-
-
-def _write_chunked(f: h5py.File, name: str, data: np.ndarray) -> None:
-    rows = max(1, min(len(data), max(1, 2**18 // max(1, data[0].nbytes if len(data) else 1))))
-    f.create_dataset(
-        name, data=data, chunks=(rows, *data.shape[1:]) if len(data) else None,
-        compression=S.COMPRESSION if len(data) else None,
-        compression_opts=S.COMPRESSION_LEVEL if len(data) else None, shuffle=bool(len(data)),
-    )
-
-
-# ---------------------------------------------------------------------- reading
-def load(path: str | Path, *, validate: bool = True) -> Dataset:
-    """Open a dataset file.
-
-    Args:
-        path: a ``.h5`` file written by :func:`write_dataset`, or a folder of shards (or its
-            ``manifest.json``), which opens as a lazy :class:`pushdata.shards.ShardedDataset`.
-        validate: run the full validation (shapes, dtypes, finiteness, bounds, clouds vs states).
-
-    Raises:
-        DatasetError: the file is missing, not a pushdata file, truncated, corrupt or invalid.
-        SchemaVersionError: the file's schema major version is newer than this reader's.
-    """
-    if Path(path).is_dir() or Path(path).name == "manifest.json":
-        from pushdata.shards import ShardedDataset
-
-        return ShardedDataset(path, validate=validate)  # type: ignore[return-value]
-    return Dataset(path, validate=validate)
+__all__ = ["Dataset"]
 
 
 class Dataset:
@@ -234,8 +49,6 @@ class Dataset:
                 "rebuild it with `pushctl dataset build`."
             ) from exc
         if validate:
-            from pushdata.validate import validation_problems
-
             problems = validation_problems(self)
             if problems:
                 listed = "; ".join(problems[:3]) + (f"; and {len(problems) - 3} more" if len(problems) > 3 else "")
@@ -303,6 +116,11 @@ class Dataset:
             raise DatasetError(f"{str(self.path)!r}: cannot read /{name} ({exc}); the file is damaged, rebuild it "
                                "with `pushctl dataset build`.") from exc
 
+    @property
+    def shards(self) -> list[Dataset]:
+        """The files behind this dataset: ``[self]`` (see :class:`~pushdata.format.protocol.DatasetLike`)."""
+        return [self]
+
     # ------------------------------------------------------------------ sizes
     @property
     def n_trajectories(self) -> int:
@@ -358,9 +176,7 @@ class Dataset:
     def iter_batches(self, batch_size: int = 4096, *, clouds: bool = False, shuffle: bool = False,
                      seed: int = 0) -> Any:
         """Yield :class:`Transitions` batches of ``batch_size`` rows (seeded shuffle when asked)."""
-        from pushdata.shards import _batches
-
-        return _batches(self, batch_size, clouds, np.random.default_rng(seed) if shuffle else None)
+        return iter_transition_batches(self, batch_size, clouds, np.random.default_rng(seed) if shuffle else None)
 
     def read_clouds(self) -> np.ndarray:
         """The stored world-frame clouds of every state, ``(n_states, N, 2)`` float32."""
@@ -407,9 +223,7 @@ class Dataset:
         return frame
 
     def validation_problems(self) -> list[str]:
-        """Every validation problem of the file (empty when valid); see :mod:`pushdata.validate`."""
-        from pushdata.validate import validation_problems
-
+        """Every validation problem of the file (empty when valid); see :mod:`pushdata.format.validate`."""
         return validation_problems(self)
 
     def summary(self) -> dict[str, Any]:

@@ -6,30 +6,20 @@ file is valid. ``pushctl dataset validate FILE`` prints the list.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
-from pushdata import schema as S
 from pushdata.errors import DatasetError
+from pushdata.format import schema as S
+from pushdata.format.protocol import DatasetFile
+from pushdata.format.records import clouds_world
 
-if TYPE_CHECKING:
-    from pushdata.io import Dataset
-
-__all__ = ["validation_problems", "validate_file", "CLOUD_TOLERANCE_M"]
+__all__ = ["validation_problems", "CLOUD_TOLERANCE_M"]
 
 CLOUD_TOLERANCE_M = 1e-4
 """Largest allowed distance (m) between a stored cloud point and the body cloud moved by the stored state."""
 
 
-def validate_file(path: str) -> list[str]:
-    """Open ``path`` without validating, then return :func:`validation_problems` (raises if unreadable)."""
-    from pushdata.io import load
-
-    return validation_problems(load(path, validate=False))
-
-
-def validation_problems(ds: Dataset) -> list[str]:
+def validation_problems(ds: DatasetFile) -> list[str]:
     """Every problem found in ``ds`` (empty when valid)."""
     problems: list[str] = []
     problems += _structure_problems(ds)
@@ -42,7 +32,7 @@ def validation_problems(ds: Dataset) -> list[str]:
     return problems
 
 
-def _structure_problems(ds: Dataset) -> list[str]:
+def _structure_problems(ds: DatasetFile) -> list[str]:
     out: list[str] = []
     offsets = ds.state_offsets
     states_shape, actions_shape = tuple(ds.states_shape), tuple(ds.actions_shape)
@@ -77,7 +67,7 @@ def _structure_problems(ds: Dataset) -> list[str]:
     return out
 
 
-def _shape_problems(ds: Dataset) -> list[str]:
+def _shape_problems(ds: DatasetFile) -> list[str]:
     out = []
     rebuilt = {
         "polygon_body": ds.shape.polygon_body,
@@ -94,7 +84,7 @@ def _shape_problems(ds: Dataset) -> list[str]:
     return out
 
 
-def _value_problems(ds: Dataset) -> list[str]:
+def _value_problems(ds: DatasetFile) -> list[str]:
     out = []
     try:
         states, actions = ds.states, ds.actions
@@ -130,9 +120,7 @@ def _value_problems(ds: Dataset) -> list[str]:
     return out
 
 
-def _cloud_problems(ds: Dataset) -> list[str]:
-    from pushdata.io import clouds_world
-
+def _cloud_problems(ds: DatasetFile) -> list[str]:
     try:
         stored = ds.read_clouds()
     except DatasetError as exc:

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pushdata.body import write_cached
+from pushdata.sim.body import write_cached
 
 __all__ = ["HOME_JOINTS", "ROD_TOP_IN_HAND", "FINGERTIP_IN_HAND", "panda_urdf_path", "TrapezoidProfile", "PandaArm"]
 

@@ -1,0 +1,33 @@
+"""Opening a dataset by path: one file or a folder of shards, behind one :class:`DatasetLike` protocol."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pushdata.format.protocol import DatasetLike
+from pushdata.format.reader import Dataset
+from pushdata.format.sharded import MANIFEST_NAME, ShardedDataset
+
+__all__ = ["load", "validate_file"]
+
+
+def load(path: str | Path, *, validate: bool = True) -> DatasetLike:
+    """Open a dataset file.
+
+    Args:
+        path: a ``.h5`` file written by :func:`write_dataset`, or a folder of shards (or its
+            ``manifest.json``), which opens as a lazy :class:`pushdata.format.sharded.ShardedDataset`.
+        validate: run the full validation (shapes, dtypes, finiteness, bounds, clouds vs states).
+
+    Raises:
+        DatasetError: the file is missing, not a pushdata file, truncated, corrupt or invalid.
+        SchemaVersionError: the file's schema major version is newer than this reader's.
+    """
+    if Path(path).is_dir() or Path(path).name == MANIFEST_NAME:
+        return ShardedDataset(path, validate=validate)
+    return Dataset(path, validate=validate)
+
+
+def validate_file(path: str | Path) -> list[str]:
+    """Open ``path`` without validating, then return every validation problem (raises if unreadable)."""
+    return load(path, validate=False).validation_problems()

@@ -1,0 +1,88 @@
+"""Plain records that flow between the collector, the writer and the readers.
+
+:class:`TrajectoryRecord` is one collected trajectory (what the collector hands to the writer);
+:class:`Transitions` is a batch of valid transitions as flat numpy arrays (what readers return).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = ["TrajectoryRecord", "Transitions", "clouds_world", "concat_transitions", "iter_transition_batches"]
+
+
+@dataclass(frozen=True)
+class TrajectoryRecord:
+    """One collected trajectory, as the collector hands it to the writer.
+
+    Attributes:
+        states: ``(T+1, 3)`` world-frame states ``[x, y, theta]`` (m, rad); ``T`` may be 0.
+        actions: ``(T, 3)`` actions ``[p, phi, l]`` taken between consecutive states.
+        status: ``"ok"`` or the failure reason that ended the trajectory early.
+        seed: seed of the trajectory's random generator.
+        index: index of the trajectory in its build.
+    """
+
+    states: np.ndarray
+    actions: np.ndarray
+    status: str
+    seed: int
+    index: int
+
+
+@dataclass(frozen=True)
+class Transitions:
+    """Valid transitions as flat numpy arrays (``N`` rows; world frame, m and rad).
+
+    ``state``/``next_state`` ``(N, 3)`` float64, ``action`` ``(N, 3)`` float64 ``[p, phi, l]``,
+    ``trajectory`` and ``step`` ``(N,)`` int64, ``cloud``/``next_cloud`` ``(N, n_cloud, 2)`` float32 or None.
+    """
+
+    state: np.ndarray
+    action: np.ndarray
+    next_state: np.ndarray
+    trajectory: np.ndarray
+    step: np.ndarray
+    cloud: np.ndarray | None = None
+    next_cloud: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.state)
+
+
+def clouds_world(cloud_body: np.ndarray, states: np.ndarray) -> np.ndarray:
+    """Move the body cloud ``(N, 2)`` to the world frame for each state ``(M, 3)``; returns ``(M, N, 2)``."""
+    cos, sin = np.cos(states[:, 2]), np.sin(states[:, 2])
+    x = cloud_body[None, :, 0] * cos[:, None] - cloud_body[None, :, 1] * sin[:, None] + states[:, None, 0]
+    y = cloud_body[None, :, 0] * sin[:, None] + cloud_body[None, :, 1] * cos[:, None] + states[:, None, 1]
+    return np.stack([x, y], axis=-1)
+
+
+def iter_transition_batches(ds: Any, batch_size: int, clouds: bool,
+                            rng: np.random.Generator | None) -> Iterator[Transitions]:
+    """Yield ``batch_size``-row :class:`Transitions` of one opened file (rows shuffled by ``rng`` when given)."""
+    t = ds.transitions(clouds=clouds)
+    order = rng.permutation(len(t)) if rng is not None else np.arange(len(t))
+    for lo in range(0, len(t), batch_size):
+        rows = order[lo:lo + batch_size]
+        yield Transitions(
+            t.state[rows], t.action[rows], t.next_state[rows], t.trajectory[rows], t.step[rows],
+            None if t.cloud is None else t.cloud[rows], None if t.next_cloud is None else t.next_cloud[rows],
+        )
+    ds.__dict__.pop("states", None)  # drop this shard's arrays before the next shard is read
+    ds.__dict__.pop("actions", None)
+
+
+def concat_transitions(parts: Sequence[Transitions]) -> Transitions:
+    """Concatenate batches row-wise (clouds kept only when every part has them)."""
+
+    def cat(name: str) -> Any:
+        arrays = [getattr(p, name) for p in parts]
+        return None if any(a is None for a in arrays) else np.concatenate(arrays)
+
+    return Transitions(cat("state"), cat("action"), cat("next_state"), cat("trajectory"), cat("step"),
+                       cat("cloud"), cat("next_cloud"))

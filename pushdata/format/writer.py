@@ -1,0 +1,137 @@
+"""Writing pushdata HDF5 files (layout in :mod:`pushdata.format.schema`), atomically.
+
+The file is written under a temporary name in the target folder and moved into place only when complete,
+so a crash never leaves a file that looks complete, and an existing file is never overwritten unless asked.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Sequence
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from pushdata._version import __version__
+from pushdata.errors import DatasetError
+from pushdata.format import schema as S
+from pushdata.format.records import TrajectoryRecord, clouds_world
+from pushdata.shapes.shape import Shape
+
+__all__ = ["write_dataset", "make_readable"]
+
+
+def write_dataset(
+    path: str | Path,
+    shape: Shape,
+    trajectories: Sequence[TrajectoryRecord],
+    *,
+    seed: int,
+    sim_config: dict[str, Any],
+    collect_config: dict[str, Any],
+    command: str = "",
+    overwrite: bool = False,
+) -> Path:
+    """Write trajectories to a new dataset file, atomically.
+
+    Args:
+        path: target ``.h5`` path; its folder is created if needed.
+        shape: the pushed shape (its tables are stored in ``/shape``).
+        trajectories: the records, in build order.
+        seed: the build's seed.
+        sim_config: ``SimConfig.to_dict()`` of the simulator that made the data.
+        collect_config: the collector's settings (``CollectConfig.to_dict()``).
+        command: the shell command that built the file, for the dataset card.
+        overwrite: replace an existing file (only once the new one is complete).
+
+    Returns:
+        The path written.
+    """
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise DatasetError(f"{str(path)!r} already exists; choose another --out or pass --overwrite.")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    states, actions, offsets = _concatenate(trajectories)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
+    os.close(fd)
+    try:
+        with h5py.File(tmp_name, "w") as f:
+            attrs = {
+                "format": S.FORMAT_NAME,
+                "schema_version": S.SCHEMA_VERSION,
+                "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                "package_version": __version__,
+                "seed": int(seed),
+                "command": command,
+                "shape_name": shape.name,
+                "shape": json.dumps(shape.to_dict()),
+                "sim_config": json.dumps(sim_config, sort_keys=True),
+                "collect_config": json.dumps(collect_config, sort_keys=True),
+                "n_trajectories": len(trajectories),
+                "n_transitions": len(actions),
+            }
+            f.attrs.update(attrs)
+            group = f.create_group(S.SHAPE_GROUP)
+            group.attrs.update({"thickness": shape.thickness, "mass": shape.mass, "friction": shape.friction})
+            group["polygon_body"] = shape.polygon_body
+            group["perimeter_points_body"] = shape.perimeter_points_body
+            group["perimeter_normals_body"] = shape.perimeter_normals_body
+            group["reachable"] = shape.reachable.astype(np.uint8)
+            group["cloud_body"] = shape.cloud_body
+            traj = f.create_group(S.TRAJ_GROUP)
+            traj[S.STATE_OFFSETS] = offsets
+            traj[S.STATUS] = np.array([t.status for t in trajectories], dtype=S.STATUS_DTYPE)
+            traj[S.TRAJ_SEED] = np.array([t.seed for t in trajectories], dtype=np.uint64)
+            traj[S.TRAJ_INDEX] = np.array([t.index for t in trajectories], dtype=np.int64)
+            _write_chunked(f, S.STATES, states)
+            _write_chunked(f, S.ACTIONS, actions)
+            _write_chunked(f, S.CLOUDS, clouds_world(shape.cloud_body, states).astype(np.float32))
+            f.flush()
+        with open(tmp_name, "rb") as handle:
+            os.fsync(handle.fileno())
+        make_readable(tmp_name)
+        os.replace(tmp_name, path)
+    finally:
+        if os.path.exists(tmp_name):
+            os.unlink(tmp_name)
+    return path
+
+
+def make_readable(path: str | Path) -> None:
+    """Give a file made by ``mkstemp`` (mode 0600) the permissions of an ordinary new file (0666 & ~umask)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, 0o666 & ~umask)
+
+
+def _concatenate(trajectories: Sequence[TrajectoryRecord]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    lengths = []
+    for t in trajectories:
+        states, actions = np.asarray(t.states), np.asarray(t.actions)
+        if states.ndim != 2 or states.shape[1] != 3 or len(states) < 1:
+            raise DatasetError(f"trajectory {t.index}: states must be (T+1, 3), got {states.shape}.")
+        if actions.shape != (len(states) - 1, 3):
+            raise DatasetError(f"trajectory {t.index}: actions must be ({len(states) - 1}, 3), got {actions.shape}.")
+        lengths.append(len(states))
+    offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+    if not trajectories:
+        return np.zeros((0, 3)), np.zeros((0, 3)), offsets
+    states = np.concatenate([np.asarray(t.states, dtype=np.float64) for t in trajectories])
+    actions = np.concatenate([np.asarray(t.actions, dtype=np.float64).reshape(-1, 3) for t in trajectories])
+    if not (np.isfinite(states).all() and np.isfinite(actions).all()):
+        raise DatasetError("refusing to write NaN or infinite states/actions; the simulator misbehaved.")
+    return states, actions, offsets
+
+
+def _write_chunked(f: h5py.File, name: str, data: np.ndarray) -> None:
+    rows = max(1, min(len(data), max(1, 2**18 // max(1, data[0].nbytes if len(data) else 1))))
+    f.create_dataset(
+        name, data=data, chunks=(rows, *data.shape[1:]) if len(data) else None,
+        compression=S.COMPRESSION if len(data) else None,
+        compression_opts=S.COMPRESSION_LEVEL if len(data) else None, shuffle=bool(len(data)),
+    )
