@@ -5,6 +5,8 @@ Examples::
     pushctl shape list
     pushctl shape show U --out U.png
     pushctl shape show my_part.json --n-perimeter 64 --out my_part.png
+    pushctl shape random --count 200 --seed 0 --out shapes/       # procedural family, one JSON per shape
+    pushctl shape random --count 10 --family star,letter --out shapes/
 """
 
 from __future__ import annotations
@@ -43,3 +45,22 @@ def show_command(
     path = plot_shape(resolved, out or Path(f"{resolved.name}.png"))
     typer.echo(f"shape {resolved.name}: {resolved.n_perimeter} perimeter points "
                f"({int(resolved.reachable.sum())} reachable), wrote {path}")
+
+
+@app.command("random")
+@user_errors
+def random_command(
+    count: int = typer.Option(..., help="How many shapes to generate."),
+    seed: int = typer.Option(0, help="Seed: shape i comes from SeedSequence([seed, i])."),
+    out: Path = typer.Option(..., "--out", "-o", help="Folder for the JSON shape files."),
+    family: str = typer.Option(None, help="Comma-separated families (default: all of convex, star, letter, "
+                                          "cam, bar, in turn)."),
+    overwrite: bool = typer.Option(False, help="Replace shape files that already exist."),
+) -> None:
+    """Generate seeded random pushable shapes (five families, 0.08-0.22 m across) as JSON shape files."""
+    from pushdata.shapes.generate import random_shapes, write_shape_files
+
+    families = [f.strip() for f in family.split(",") if f.strip()] if family else None
+    shapes = random_shapes(count, seed, families=families)
+    paths = write_shape_files(shapes, out, overwrite=overwrite)
+    typer.echo(f"wrote {len(paths)} shapes to {out} (seed {seed}); draw one with `pushctl shape show {paths[0]}`")
