@@ -24,6 +24,7 @@ from typing import Any
 import torch
 
 from pushdata.errors import ConfigError
+from pushdata.format import DatasetLike
 from pushdata.format.loader import load as load_dataset
 from pushmodels._factory import create
 from pushmodels.base import DynamicsModel
@@ -91,13 +92,25 @@ def seeded(seed: int, device: str | torch.device = "cpu") -> Iterator[None]:
         yield
 
 
-def _tensors(model: DynamicsModel, arrays: TransitionArrays, device: torch.device) -> tuple[torch.Tensor, ...]:
+@dataclass(frozen=True)
+class _Tensors:
+    """Normalised network inputs, point indices and body-frame targets of a set of transitions."""
+
+    features: torch.Tensor
+    point: torch.Tensor
+    target: torch.Tensor
+
+    def __len__(self) -> int:
+        return len(self.target)
+
+
+def _tensors(model: DynamicsModel, arrays: TransitionArrays, device: torch.device) -> _Tensors:
     """Normalised features, point indices and body-frame targets, computed once, on ``device``."""
     state = torch.from_numpy(arrays.state)
     target = relative_pose(state, torch.from_numpy(arrays.next_state)).float()
     with torch.no_grad():
         features, p = model.features(state.float().to(device), torch.from_numpy(arrays.action).float().to(device))
-    return features.contiguous(), p.contiguous(), target.to(device)
+    return _Tensors(features.contiguous(), p.contiguous(), target.to(device))
 
 
 def _batch_sizes(n: int, batch_size: int) -> list[int]:
@@ -106,6 +119,64 @@ def _batch_sizes(n: int, batch_size: int) -> list[int]:
     if len(sizes) > 1 and sizes[-1] < 2:
         sizes[-2] += sizes.pop()
     return sizes
+
+
+def _point_errors(model: DynamicsModel, data: _Tensors, index: torch.Tensor | None = None) -> torch.Tensor:
+    """Per-transition mean point distance (m) of the model's predicted displacement (rows ``index`` or all)."""
+    features, point, target = ((data.features, data.point, data.target) if index is None else
+                               (data.features[index], data.point[index], data.target[index]))
+    delta = model.network(features, point) * model.output_std + model.output_mean
+    return point_errors(delta, target, model.cloud_body)
+
+
+def _optimizer(model: DynamicsModel, config: TrainConfig) -> tuple[torch.optim.Optimizer, Any]:
+    """Adam with decoupled weight decay, and ReduceLROnPlateau on the validation loss."""
+    optimizer = torch.optim.Adam(model.parameters(), lr=config.lr, weight_decay=config.weight_decay,
+                                 decoupled_weight_decay=True)
+    scheduler = torch.optim.lr_scheduler.ReduceLROnPlateau(
+        optimizer, mode="min", factor=config.lr_factor, patience=config.lr_patience, min_lr=config.min_lr
+    )
+    return optimizer, scheduler
+
+
+def _train_epoch(model: DynamicsModel, data: _Tensors, sizes: list[int], optimizer: torch.optim.Optimizer) -> float:
+    """One pass over ``data`` in a seeded random order, in training mode; returns the mean loss (m)."""
+    model.train()
+    order = torch.randperm(len(data)).to(model.device)
+    total = torch.zeros((), device=model.device)
+    for index in torch.split(order, sizes):
+        errors = _point_errors(model, data, index)
+        optimizer.zero_grad(set_to_none=True)
+        errors.mean().backward()
+        optimizer.step()
+        total += errors.detach().sum()
+    return float(total) / len(data)
+
+
+def _validation_loss(model: DynamicsModel, data: _Tensors) -> float:
+    """Mean point distance (m) over ``data``, in eval mode, without gradients."""
+    model.eval()
+    with torch.no_grad():
+        return float(_point_errors(model, data).mean())
+
+
+class _Best:
+    """The best validation loss so far, its epoch and (when kept) a copy of the weights."""
+
+    def __init__(self, keep_weights: bool) -> None:
+        self.loss, self.epoch = math.inf, 0
+        self._keep = keep_weights
+        self._state: dict[str, torch.Tensor] | None = None
+
+    def update(self, model: DynamicsModel, loss: float, epoch: int) -> None:
+        if loss < self.loss:
+            self.loss, self.epoch = loss, epoch
+            if self._keep:
+                self._state = {k: v.detach().clone() for k, v in model.state_dict().items()}
+
+    def restore(self, model: DynamicsModel) -> None:
+        if self._state is not None:
+            model.load_state_dict(self._state)
 
 
 def fit(
@@ -126,57 +197,87 @@ def fit(
     if len(train_arrays) < 2 or len(val_arrays) < 1:
         raise ConfigError(f"need at least 2 training and 1 validation transitions, got {len(train_arrays)} "
                           f"and {len(val_arrays)}.")
-    device = model.device
-    state = torch.from_numpy(train_arrays.state)
-    model.fit_normalization(state, torch.from_numpy(train_arrays.action), torch.from_numpy(train_arrays.next_state))
-    x_train, p_train, y_train = _tensors(model, train_arrays, device)
-    x_val, p_val, y_val = _tensors(model, val_arrays, device)
-    cloud, out_mean, out_std = model.cloud_body, model.output_mean, model.output_std
-    optimizer = torch.optim.Adam(model.parameters(), lr=config.lr, weight_decay=config.weight_decay,
-                                 decoupled_weight_decay=True)
-    scheduler = torch.optim.lr_scheduler.ReduceLROnPlateau(
-        optimizer, mode="min", factor=config.lr_factor, patience=config.lr_patience, min_lr=config.min_lr
-    )
-    epochs = config.resolved_epochs()
-    sizes = _batch_sizes(len(train_arrays), config.batch_size)
+    model.fit_normalization(*(torch.from_numpy(a) for a in (train_arrays.state, train_arrays.action,
+                                                              train_arrays.next_state)))
+    train_data, val_data = _tensors(model, train_arrays, model.device), _tensors(model, val_arrays, model.device)
+    optimizer, scheduler = _optimizer(model, config)
+    epochs, sizes = config.resolved_epochs(), _batch_sizes(len(train_data), config.batch_size)
     history: list[EpochStats] = []
-    best, best_epoch, best_state = math.inf, 0, None
+    best = _Best(keep_weights=config.restore_best)
     start = time.perf_counter()
     for epoch in range(1, epochs + 1):
         tic = time.perf_counter()
-        model.train()
-        order = torch.randperm(len(train_arrays)).to(device)
-        total = torch.zeros((), device=device)
-        for index in torch.split(order, sizes):
-            delta = model.network(x_train[index], p_train[index]) * out_std + out_mean
-            errors = point_errors(delta, y_train[index], cloud)
-            loss = errors.mean()
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            optimizer.step()
-            total += errors.detach().sum()
-        model.eval()
-        with torch.no_grad():
-            delta = model.network(x_val, p_val) * out_std + out_mean
-            val_loss = float(point_errors(delta, y_val, cloud).mean())
-        train_loss = float(total) / len(train_arrays)
+        train_loss = _train_epoch(model, train_data, sizes, optimizer)
+        val_loss = _validation_loss(model, val_data)
         scheduler.step(val_loss)
-        if val_loss < best:
-            best, best_epoch = val_loss, epoch
-            if config.restore_best:
-                best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
+        best.update(model, val_loss, epoch)
         now = time.perf_counter()
-        stats = EpochStats(epoch, epochs, train_loss, val_loss, best, best_epoch,
+        stats = EpochStats(epoch, epochs, train_loss, val_loss, best.loss, best.epoch,
                            float(optimizer.param_groups[0]["lr"]), now - tic, now - start)
         history.append(stats)
         if callback is not None:
             callback(stats)
-        if config.early_stopping is not None and epoch - best_epoch >= config.early_stopping:
+        if config.early_stopping is not None and epoch - best.epoch >= config.early_stopping:
             break
-    if best_state is not None:
-        model.load_state_dict(best_state)
+    best.restore(model)
     model.eval()
     return history
+
+
+@dataclass(frozen=True)
+class _Split:
+    """The training and validation transitions of a dataset, split by trajectory."""
+
+    train: TransitionArrays
+    val: TransitionArrays
+    train_ids: list[int]
+    val_ids: list[int]
+
+    def record(self, config: TrainConfig) -> dict[str, Any]:
+        """The ``split`` section of ``config.json``."""
+        return {
+            "seed": config.split_seed,
+            "val_fraction": config.val_fraction,
+            "validation_trajectories": self.val_ids,
+            "n_train_trajectories": len(self.train_ids),
+            "n_train_transitions": len(self.train),
+            "n_val_transitions": len(self.val),
+        }
+
+
+def _split(dataset: DatasetLike, config: TrainConfig) -> _Split:
+    """Read every transition of ``dataset`` and hold out ``config.val_fraction`` of its trajectories."""
+    arrays = read_transitions(dataset)
+    train_ids, val_ids = split_by_trajectory(arrays.trajectory, config.val_fraction, config.split_seed)
+    return _Split(arrays.select(train_ids), arrays.select(val_ids), [int(i) for i in train_ids],
+                  [int(i) for i in val_ids])
+
+
+@contextmanager
+def _torch_threads(n: int | None) -> Iterator[None]:
+    """Run a block with ``n`` torch threads (unchanged when None), restoring the caller's count afterwards."""
+    threads = torch.get_num_threads()
+    try:
+        if n is not None:
+            torch.set_num_threads(n)
+        yield
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _metrics(history: list[EpochStats], model: DynamicsModel, config: TrainConfig) -> dict[str, Any]:
+    """The final metrics of a training run (``TrainResult.metrics``, also in ``config.json``)."""
+    best = min(history, key=lambda s: s.val_loss_m)
+    return {
+        "best_val_loss_m": best.val_loss_m,
+        "best_epoch": best.epoch,
+        "final_train_loss_m": history[-1].train_loss_m,
+        "final_val_loss_m": history[-1].val_loss_m,
+        "epochs_run": len(history),
+        "train_time_s": history[-1].elapsed_s,
+        "restored_best": config.restore_best,
+        "n_parameters": model.n_parameters(),
+    }
 
 
 def train(
@@ -184,7 +285,6 @@ def train(
     dataset_path: str | Path,
     out_dir: str | Path,
     *,
-    progress: bool = False,
     callback: Callback | None = None,
     overwrite: bool = False,
 ) -> TrainResult:
@@ -199,8 +299,8 @@ def train(
         config: the training configuration.
         dataset_path: a pushdata ``.h5`` file.
         out_dir: the checkpoint folder to create (must be empty or new unless ``overwrite``).
-        progress: show a rich progress bar on stderr (for interactive use; the CLI passes a callback).
-        callback: called with an :class:`EpochStats` after every epoch.
+        callback: called with an :class:`EpochStats` after every epoch (the CLI draws its progress bar
+            from it; the library prints nothing).
         overwrite: replace the checkpoint files of an existing folder.
 
     Raises:
@@ -210,70 +310,22 @@ def train(
     """
     dataset = load_dataset(dataset_path)  # a missing or bad dataset fails before any folder is made
     prepare_out_dir(out_dir, overwrite=overwrite)
-    arrays = read_transitions(dataset)
-    train_ids, val_ids = split_by_trajectory(arrays.trajectory, config.val_fraction, config.split_seed)
-    train_arrays, val_arrays = arrays.select(train_ids), arrays.select(val_ids)
+    split = _split(dataset, config)
     device = resolve_device(config.device)
-    threads = torch.get_num_threads()
-    callbacks: list[Callback] = [callback] if callback is not None else []
-    bar = None
-    if progress:
-        from pushmodels.progress import RichProgress
-
-        bar = RichProgress(config.resolved_epochs(), description=f"{config.model}-{dataset.shape.name}")
-        callbacks.append(bar)
-    try:
-        if config.num_threads is not None:
-            torch.set_num_threads(config.num_threads)
-        if bar is not None:
-            bar.__enter__()
-        with seeded(config.seed, device):
-            model = create(config.model, dataset.shape, device=device, **config.model_config)
-            history = fit(model, train_arrays, val_arrays, config, callback=_chain(callbacks))
-    finally:
-        if bar is not None:
-            bar.__exit__(None, None, None)
-        torch.set_num_threads(threads)
-    best = min(history, key=lambda s: s.val_loss_m)
-    metrics = {
-        "best_val_loss_m": best.val_loss_m,
-        "best_epoch": best.epoch,
-        "final_train_loss_m": history[-1].train_loss_m,
-        "final_val_loss_m": history[-1].val_loss_m,
-        "epochs_run": len(history),
-        "train_time_s": history[-1].elapsed_s,
-        "restored_best": config.restore_best,
-        "n_parameters": model.n_parameters(),
-    }
-    split = {
-        "seed": config.split_seed,
-        "val_fraction": config.val_fraction,
-        "validation_trajectories": [int(i) for i in val_ids],
-        "n_train_trajectories": len(train_ids),
-        "n_train_transitions": len(train_arrays),
-        "n_val_transitions": len(val_arrays),
-    }
-    meta = checkpoint_meta(model, train=config.to_dict(), dataset=dataset_info(dataset, out_dir), split=split,
-                           metrics=metrics)
-    title = f"{config.model} on {dataset.shape.name} ({len(train_arrays)} training transitions)"
+    with _torch_threads(config.num_threads), seeded(config.seed, device):
+        model = create(config.model, dataset.shape, device=device, **config.model_config)
+        history = fit(model, split.train, split.val, config, callback=callback)
+    metrics = _metrics(history, model, config)
+    meta = checkpoint_meta(model, train=config.to_dict(), dataset=dataset_info(dataset, out_dir),
+                           split=split.record(config), metrics=metrics)
+    title = f"{config.model} on {dataset.shape.name} ({len(split.train)} training transitions)"
     files = {
         HISTORY_FILE: _history_csv(history),
         LOSS_PLOT_FILE: loss_curve_png([s.train_loss_m for s in history], [s.val_loss_m for s in history],
                                        title=title),
     }
     out = save_checkpoint(model, out_dir, meta, extra_files=files, overwrite=True)
-    return TrainResult(out, model, history, metrics, [int(i) for i in val_ids])
-
-
-def _chain(callbacks: list[Callback]) -> Callback | None:
-    if not callbacks:
-        return None
-
-    def call_all(stats: EpochStats) -> None:
-        for c in callbacks:
-            c(stats)
-
-    return call_all
+    return TrainResult(out, model, history, metrics, split.val_ids)
 
 
 def _history_csv(history: list[EpochStats]) -> bytes:

@@ -43,7 +43,8 @@ def test_training_lowers_the_loss_and_beats_no_motion_on_held_out_trajectories(
 def test_checkpoint_folder_contents(trained: dict[str, TrainResult], medium_dataset_path: Path) -> None:
     result = trained["deep"]
     folder = result.out_dir
-    assert {p.name for p in folder.iterdir()} == {"model.safetensors", "config.json", "history.csv", "loss.png"}
+    assert {p.name for p in folder.iterdir()} == {"model.safetensors", "config.json", "history.csv", "loss.png",
+                                                  "README.md"}
     meta = json.loads((folder / "config.json").read_text())
     dataset = load(medium_dataset_path)
     assert meta["model"]["name"] == "deep"
@@ -92,12 +93,14 @@ def test_same_seed_same_model_and_callback_sees_every_epoch(small_dataset_path: 
 
 
 @pytest.mark.slow
-def test_early_stopping_and_progress_bar(small_dataset_path: Path, tmp_path: Path) -> None:
+def test_early_stopping_and_the_epoch_callback(small_dataset_path: Path, tmp_path: Path) -> None:
     config = TrainConfig(model="baseline", epochs=200, early_stopping=3, lr=0.05)
-    result = train(config, small_dataset_path, tmp_path / "es", progress=True)
+    seen: list[int] = []
+    result = train(config, small_dataset_path, tmp_path / "es", callback=lambda stats: seen.append(stats.epoch))
     assert len(result.history) < 200
     assert result.metrics["epochs_run"] == len(result.history)
     assert len(result.history) - result.metrics["best_epoch"] == 3
+    assert seen == list(range(1, len(result.history) + 1))
 
 
 def test_refuses_a_non_empty_output_folder(small_dataset_path: Path, tmp_path: Path) -> None:
