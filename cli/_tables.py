@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import typer
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
@@ -20,6 +21,13 @@ def print_table(title: str, columns: Sequence[str], rows: Sequence[Sequence[Any]
     for row in rows:
         table.add_row(*(escape(_cell(value)) for value in row))
     (console or Console(width=max(Console().width, 150))).print(table)
+
+
+def print_fields(fields: Sequence[tuple[str, str]]) -> None:
+    """Print ``label: value`` lines with the labels right-aligned (plain text, no markup)."""
+    width = max((len(label) for label, _ in fields), default=0)
+    for label, value in fields:
+        typer.echo(f"{label:>{width}}: {value}")
 
 
 def _cell(value: Any) -> str:

@@ -7,7 +7,7 @@ Examples::
     pushctl control run --task obstacle --shape M --model baseline --runs 5 --seed 0
     pushctl control run --task rotate --shape L --render rotate_L.gif --plot rotate_L.png
     pushctl control run --task my_task.toml --checkpoint checkpoints/deep-U --strategy round
-    pushctl control bench --out results/                           # Tables I-III: 3 x 3 x 2 cells x 5 runs
+    pushctl control bench --out results/ --overwrite               # Tables I-III: 3 x 3 x 2 cells x 5 runs
     pushctl reproduce --tasks forward --shapes U --runs 2          # the same command, shorter
 """
 
@@ -143,9 +143,11 @@ def bench_command(
     lambda_: float = typer.Option(None, "--lambda", help="MPPI temperature lambda, cost units (default 0.01)."),
     device: str = typer.Option("cpu", help="torch device, e.g. cpu or cuda."),
     threads: int = typer.Option(1, help="torch CPU threads for planning."),
-    out: Path = typer.Option(Path("results"), "--out", "-o", help="Folder for reproduce.md / .csv / .json."),
+    out: Path = typer.Option(Path("results"), "--out", "-o", help="Folder for reproduce.md / .csv / .json / .png."),
+    overwrite: bool = typer.Option(False, help="Replace the results of an earlier benchmark in --out."),
 ) -> None:
-    """Reproduce Tables I-III: every task x shape x model, several runs; Markdown and CSV beside the paper's."""
+    """Reproduce Tables I-III: every task x shape x model, several runs; Markdown, CSV and a figure beside the
+    paper's."""
     from pushcontrol.reproduce import MODEL_COLUMNS, ReproduceConfig, reproduce
 
     _set_threads(threads)
@@ -159,7 +161,7 @@ def bench_command(
             outcome = f"{record.steps} steps" if record.success else record.reason
             bar.advance(info=f"{record.task} {record.shape} {record.model} run {record.run + 1}: {outcome}")
 
-        result = reproduce(config, out, progress=on_run)
+        result = reproduce(config, out, progress=on_run, overwrite=overwrite)
     rows = [(c.task, c.shape, MODEL_COLUMNS.get(c.model, c.model), c.success_text, c.mean_steps, c.paper_steps,
              c.mean_planning_ms) for c in result.cells]
     print_table("closed-loop MPPI beside the paper", ["task", "shape", "model", "success", "mean steps",

@@ -14,15 +14,18 @@ Examples::
 from __future__ import annotations
 
 import json
+import math
 import os
 import shlex
 import sys
 from pathlib import Path
+from typing import Any
 
 import typer
 
 from pushctl._errors import user_errors
 from pushctl._progress import progress_bar
+from pushctl._tables import print_fields
 from pushdata.collect import CollectConfig
 from pushdata.io import load
 from pushdata.shapes import get_shape
@@ -111,8 +114,50 @@ def info_command(
     if as_json:
         typer.echo(json.dumps(summary, indent=2))
         return
-    for key, value in summary.items():
-        typer.echo(f"{key:>22}: {value}")
+    print_fields(_info_fields(summary))
+
+
+def _info_fields(summary: dict[str, Any]) -> list[tuple[str, str]]:
+    """The summary as labelled, rounded values with units (``--json`` keeps the raw numbers)."""
+    left = dict(summary)
+    take = left.pop
+    fields = [("file", str(take("path", "-")))]
+    if "file_size_bytes" in left:
+        fields.append(("size", f"{take('file_size_bytes') / 1e6:.2f} MB"))
+    written = [f"schema {take('schema_version', '?')}"]
+    if left.get("package_version"):
+        written.append(f"pushctl {take('package_version')}")
+    if left.get("created"):
+        written.append(f"on {take('created')}")
+    fields.append(("written", ", ".join(written)))
+    if "shape" in left:
+        shape = f"{take('shape')}"
+        if "n_perimeter" in left:
+            shape += f": {take('n_perimeter')} perimeter points"
+            if "reachable_points" in left:
+                shape += f" ({take('reachable_points')} reachable)"
+        if "n_cloud" in left:
+            shape += f", {take('n_cloud')} cloud points"
+        fields.append(("shape", shape))
+    if "trajectories" in left:
+        failed = take("failed_trajectories", None) or {}
+        early = (f"{sum(failed.values())} ended early: "
+                 + ", ".join(f"{reason} {count}" for reason, count in sorted(failed.items()))
+                 if failed else "none ended early")
+        fields.append(("trajectories", f"{take('trajectories')} ({early})"))
+    if "transitions" in left:
+        fields.append(("transitions", f"{take('transitions')}"))
+    if "seed" in left:
+        fields.append(("seed", f"{take('seed')}"))
+    if "command" in left:
+        fields.append(("built with", take("command") or "-"))
+    if "mean_displacement_m" in left:
+        fields.append(("mean displacement", f"{take('mean_displacement_m') * 1e3:.1f} mm per push"))
+    if "mean_rotation_rad" in left:
+        fields.append(("mean rotation", f"{math.degrees(take('mean_rotation_rad')):.1f} deg per push"))
+    for key, value in left.items():  # keys this code does not know yet
+        fields.append((key.replace("_", " "), f"{value:.4g}" if isinstance(value, float) else str(value)))
+    return fields
 
 
 @app.command("validate")

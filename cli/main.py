@@ -29,15 +29,22 @@ app.command("reproduce", help="Reproduce the paper's Tables I-III (alias of `pus
     control_cmd.bench_command)
 
 
-@app.callback()
-def _root(
-    version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True),
-) -> None:
-    if version:
+def _print_version(value: bool) -> None:
+    """``--version``: print the version and exit 0 (a parameter callback, so it runs before Typer asks for a
+    command)."""
+    if value:
         from pushdata import __version__
 
         typer.echo(f"pushctl {__version__}")
         raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True,
+                                 callback=_print_version, expose_value=False),
+) -> None:
+    """Learn the pushing dynamics of 2D rigid bodies in PyBullet and push them with MPPI."""
 
 
 def main() -> None:

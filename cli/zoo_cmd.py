@@ -18,7 +18,6 @@ from pathlib import Path
 import typer
 
 from pushctl._errors import user_errors
-from pushctl._progress import progress_bar
 from pushctl._tables import print_table
 
 app = typer.Typer(help="Train, evaluate and compare learned dynamics models.", no_args_is_help=True)
@@ -70,6 +69,7 @@ def train_command(
     import pushmodels
     from pushdata.io import load
     from pushmodels.checkpoint import check_out_dir
+    from pushmodels.progress import RichProgress
 
     config = pushmodels.TrainConfig(model=model, epochs=epochs, batch_size=batch_size, lr=lr,
                                     val_fraction=val_fraction, split_seed=split_seed, seed=seed,
@@ -77,12 +77,8 @@ def train_command(
     shape_name = load(dataset, validate=False).shape.name
     target = out or Path("checkpoints") / f"{model}-{shape_name}"
     check_out_dir(target, overwrite=overwrite)  # refuse before the progress bar starts
-    with progress_bar(f"{model}-{shape_name}", total=config.resolved_epochs()) as bar:
-        def on_epoch(stats: pushmodels.EpochStats) -> None:
-            bar.advance(info=f"train {stats.train_loss_m * 1e3:.2f} mm  val {stats.val_loss_m * 1e3:.2f} mm  "
-                             f"best {stats.best_val_loss_m * 1e3:.2f} mm  lr {stats.lr:.1e}")
-
-        result = pushmodels.train(config, dataset, target, callback=on_epoch, overwrite=overwrite)
+    with RichProgress(total=config.resolved_epochs(), description=f"{model}-{shape_name}") as bar:
+        result = pushmodels.train(config, dataset, target, callback=bar, overwrite=overwrite)
     metrics = result.metrics
     typer.echo(f"wrote {result.out_dir}: best validation loss {metrics['best_val_loss_m'] * 1e3:.2f} mm per point "
                f"after {metrics['epochs_run']} epochs in {metrics['train_time_s']:.1f} s")
@@ -125,7 +121,7 @@ def eval_command(
 def compare_command(
     checkpoints: list[str] = typer.Argument(..., help="Zoo names or checkpoint folders."),
     dataset: Path = typer.Option(None, help="One dataset for all (default: each one's held-out split)."),
-    plot: Path = typer.Option(Path("compare.png"), help="Where to write the comparison figure."),
+    plot: Path = typer.Option(None, help="Also write the comparison figure (.png) here."),
     csv: Path = typer.Option(None, help="Also write the table as CSV."),
 ) -> None:
     """Put several checkpoints side by side in one table and one plot."""
@@ -136,4 +132,6 @@ def compare_command(
     print_table("comparison", _REPORT_COLUMNS, _report_rows(comparison.reports))
     if csv:
         comparison.table.to_csv(csv, index=False)
-    typer.echo(f"wrote {comparison.plot_path}")
+        typer.echo(f"wrote {csv}")
+    if comparison.plot_path is not None:
+        typer.echo(f"wrote {comparison.plot_path}")

@@ -10,7 +10,10 @@
   in five;
 - ``reproduce.csv``: one row per cell (the tables in long form, with the paper's numbers);
 - ``reproduce_runs.csv``: one row per run (seed, success, reason, steps, final errors, timings);
-- ``reproduce.json``: the configuration, the cells and the runs.
+- ``reproduce.json``: the configuration, the cells and the runs;
+- ``reproduce.png``: steps per cell beside the paper's (:func:`pushcontrol.bench_plot.plot_bench`).
+
+A folder that already holds any of these files is refused before any work unless ``overwrite`` is given.
 
 Run ``i`` of every cell uses the MPPI seed ``run_seed(seed, i)``, so a cell's result depends only on the
 configuration. The paper's ``baseline`` is its shallow MLP, ``deep`` its "point cloud" network.
@@ -29,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from pushcontrol.bench_plot import plot_bench
 from pushcontrol.errors import TaskError
 from pushcontrol.run import RunConfig, RunResult, run_series
 from pushcontrol.tasks import get_task
@@ -48,6 +52,8 @@ __all__ = [
     "markdown_tables",
     "write_results",
     "load_dynamics",
+    "RESULT_FILES",
+    "check_results_folder",
 ]
 
 PAPER_STEPS: dict[str, dict[str, dict[str, float]]] = {
@@ -68,6 +74,9 @@ PAPER_TITLES = {
 MODEL_COLUMNS = {"baseline": "Baseline", "deep": "Point Cloud"}
 """The paper's column name for each model."""
 _SHAPE_ROWS = {"U": "U shape", "L": "L shape", "M": "Block M"}
+RESULT_FILES = {"markdown": "reproduce.md", "cells_csv": "reproduce.csv", "runs_csv": "reproduce_runs.csv",
+                "json": "reproduce.json", "figure": "reproduce.png"}
+"""The files :func:`write_results` writes into the output folder, by role."""
 _MIN_SUCCESS_SHARE = 0.8  # the target: at least 4 of 5 runs succeed
 
 
@@ -196,6 +205,7 @@ def reproduce(
     *,
     progress: Callable[[RunRecord], None] | None = None,
     load_model: Callable[[str, str], Any] | None = None,
+    overwrite: bool = False,
 ) -> ReproduceResult:
     """Run the grid of ``config`` in the simulator and write the tables (see the module docstring).
 
@@ -205,19 +215,21 @@ def reproduce(
         progress: called with each :class:`RunRecord` as soon as its run ends.
         load_model: ``(model, shape) -> dynamics model``; default: :func:`pushmodels.load_pretrained`
             ``("<model>-<shape>")`` on ``config.run.mppi.device``.
+        overwrite: replace the result files of an earlier run in ``out_dir`` (else they are refused).
 
     Returns:
         The :class:`ReproduceResult`.
 
     Raises:
-        TaskError: an unknown task, or a task the shape does not fit. CheckpointError: a missing zoo model.
+        TaskError: an unknown task, a task the shape does not fit, or ``out_dir`` holds earlier results (and
+            ``overwrite`` is off). CheckpointError: a missing zoo model.
     """
     from pushdata.shapes import get_shape
     from pushdata.sim import PushSim
 
     config = config if config is not None else ReproduceConfig()
-    if out_dir is not None and Path(out_dir).exists() and not Path(out_dir).is_dir():
-        raise TaskError(f"--out {str(out_dir)!r} is a file; give a folder for the result tables.")
+    if out_dir is not None:
+        check_results_folder(out_dir, overwrite=overwrite)
     loader = load_model if load_model is not None else _zoo_loader(config.run.mppi.device)
     tasks = [get_task(name) for name in config.tasks]
     shapes = [get_shape(name) for name in config.shapes]
@@ -242,6 +254,21 @@ def reproduce(
     cells = summarize(records)
     files = write_results(config, records, cells, out_dir, wall_seconds=wall) if out_dir is not None else {}
     return ReproduceResult(config, records, cells, files, wall)
+
+
+def check_results_folder(out_dir: str | Path, *, overwrite: bool = False) -> Path:
+    """Raise :class:`TaskError` unless ``out_dir`` may receive the result files; creates nothing.
+
+    A file in the way, or (without ``overwrite``) any of :data:`RESULT_FILES` already there, is refused.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise TaskError(f"--out {str(out)!r} is a file; give a folder for the result tables.")
+    earlier = [name for name in RESULT_FILES.values() if (out / name).exists()]
+    if earlier and not overwrite:
+        raise TaskError(f"--out {str(out)!r} already holds earlier results ({', '.join(earlier)}); pass "
+                        "--overwrite to replace them or choose another folder.")
+    return out
 
 
 def summarize(records: list[RunRecord]) -> list[CellSummary]:
@@ -314,10 +341,11 @@ def write_results(
     *,
     wall_seconds: float = math.nan,
 ) -> dict[str, Path]:
-    """Write ``reproduce.md``, ``reproduce.csv``, ``reproduce_runs.csv`` and ``reproduce.json`` to ``out_dir``.
+    """Write ``reproduce.md``, ``reproduce.csv``, ``reproduce_runs.csv``, ``reproduce.json`` and the figure
+    ``reproduce.png`` to ``out_dir`` (replacing earlier ones: :func:`reproduce` checks first).
 
     Returns:
-        ``{"markdown": ..., "cells_csv": ..., "runs_csv": ..., "json": ...}`` paths.
+        ``{"markdown": ..., "cells_csv": ..., "runs_csv": ..., "json": ..., "figure": ...}`` paths.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -339,14 +367,14 @@ def write_results(
         f"{'physical' if config.run.physical_obstacles else 'virtual'}. (MPPI's float sums, and so the runs, "
         "can differ with the number of threads.)"
     )
-    paths = {"markdown": out / "reproduce.md", "cells_csv": out / "reproduce.csv",
-             "runs_csv": out / "reproduce_runs.csv", "json": out / "reproduce.json"}
+    paths = {role: out / name for role, name in RESULT_FILES.items()}
     paths["markdown"].write_text(markdown_tables(cells, header=header), encoding="utf-8")
     _write_csv(paths["cells_csv"], [asdict(c) | {"success": c.success_text} for c in cells])
     _write_csv(paths["runs_csv"], [asdict(r) for r in records])
     payload = {"config": config.to_dict(), "wall_seconds": wall_seconds, "torch_threads": threads,
                "cells": [_plain(asdict(c)) for c in cells], "runs": [_plain(asdict(r)) for r in records]}
     paths["json"].write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")
+    plot_bench(cells).savefig(paths["figure"], dpi=110)
     return paths
 
 

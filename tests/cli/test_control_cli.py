@@ -70,8 +70,9 @@ def test_reproduce_on_a_tiny_grid_writes_the_tables(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     assert result.stdout.strip().splitlines()[-1].startswith("1/1 runs reached the goal in ")
     assert {p.name for p in out.iterdir()} == {"reproduce.md", "reproduce.csv", "reproduce_runs.csv",
-                                               "reproduce.json"}
+                                               "reproduce.json", "reproduce.png"}
     assert "| U shape |" in (out / "reproduce.md").read_text()
+    assert (out / "reproduce.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     same = runner.invoke(app, ["control", "bench", "--help"])
     assert same.exit_code == 0 and "--strategy" in same.stdout
 
