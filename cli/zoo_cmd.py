@@ -18,6 +18,7 @@ from pathlib import Path
 import typer
 
 from pushctl._errors import user_errors
+from pushctl._progress import progress_bar
 from pushctl._tables import print_table
 
 app = typer.Typer(help="Train, evaluate and compare learned dynamics models.", no_args_is_help=True)
@@ -69,7 +70,6 @@ def train_command(
     import pushmodels
     from pushdata.io import load
     from pushmodels.checkpoint import check_out_dir
-    from pushmodels.progress import RichProgress
 
     config = pushmodels.TrainConfig(model=model, epochs=epochs, batch_size=batch_size, lr=lr,
                                     val_fraction=val_fraction, split_seed=split_seed, seed=seed,
@@ -77,8 +77,12 @@ def train_command(
     shape_name = load(dataset, validate=False).shape.name
     target = out or Path("checkpoints") / f"{model}-{shape_name}"
     check_out_dir(target, overwrite=overwrite)  # refuse before the progress bar starts
-    with RichProgress(total=config.resolved_epochs(), description=f"{model}-{shape_name}") as bar:
-        result = pushmodels.train(config, dataset, target, callback=bar, overwrite=overwrite)
+    with progress_bar(f"{model}-{shape_name}", total=config.resolved_epochs()) as bar:
+        def on_epoch(stats: pushmodels.EpochStats) -> None:
+            bar.advance(info=f"train {stats.train_loss_m * 1e3:.2f} mm  val {stats.val_loss_m * 1e3:.2f} mm  "
+                             f"best {stats.best_val_loss_m * 1e3:.2f} mm  lr {stats.lr:.1e}")
+
+        result = pushmodels.train(config, dataset, target, callback=on_epoch, overwrite=overwrite)
     metrics = result.metrics
     typer.echo(f"wrote {result.out_dir}: best validation loss {metrics['best_val_loss_m'] * 1e3:.2f} mm per point "
                f"after {metrics['epochs_run']} epochs in {metrics['train_time_s']:.1f} s")
