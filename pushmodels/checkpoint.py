@@ -7,6 +7,9 @@ inconsistent (the weights' SHA-256 is recorded in ``config.json``), when its for
 this code, when its shape's perimeter table differs from the one recorded at training time, or when the
 caller expects another shape.
 
+Every folder :func:`save_checkpoint` writes also gets ``README.md``, a model card in the Hugging Face style
+(:mod:`pushmodels.cards`; :func:`write_model_card` writes it for an existing folder).
+
 ``config.json`` holds (keys): ``format``, ``format_version``, ``package_version``, ``torch_version``,
 ``created``, ``model`` (name, config, n_parameters, input_layout, output), ``shape`` (``Shape.to_dict()``),
 ``perimeter_points_body`` and ``perimeter_normals_body`` (the table the model was trained with),
@@ -33,8 +36,9 @@ import torch
 from pushdata import __version__ as _package_version
 from pushdata.errors import ConfigError, PushctlError
 from pushdata.shapes import Shape
-from pushmodels._factory import create
+from pushmodels._builder import build_model
 from pushmodels.base import DynamicsModel
+from pushmodels.cards import CARD_FILE, model_card
 from pushmodels.errors import CheckpointError
 from pushmodels.features import input_names
 
@@ -45,12 +49,14 @@ __all__ = [
     "CONFIG_FILE",
     "HISTORY_FILE",
     "LOSS_PLOT_FILE",
+    "CARD_FILE",
     "Checkpoint",
     "checkpoint_meta",
     "save_checkpoint",
     "load_checkpoint",
     "prepare_out_dir",
     "shapes_match",
+    "write_model_card",
 ]
 
 CHECKPOINT_FORMAT = "pushmodels.checkpoint"
@@ -151,7 +157,8 @@ def save_checkpoint(
     extra_files: dict[str, bytes] | None = None,
     overwrite: bool = False,
 ) -> Path:
-    """Write a checkpoint folder: weights, ``extra_files`` (e.g. history.csv, loss.png), then ``config.json``.
+    """Write a checkpoint folder: weights, ``extra_files`` (e.g. history.csv, loss.png), the model card
+    ``README.md``, then ``config.json``.
 
     Every file is first written under a temporary name; only then is the old ``config.json`` removed and
     the new files moved into place, ``config.json`` last. A folder with a ``config.json`` is therefore
@@ -176,7 +183,8 @@ def save_checkpoint(
         text = json.dumps(_finite(meta), indent=2, allow_nan=False)
     except (TypeError, ValueError) as exc:
         raise CheckpointError(f"checkpoint description is not plain JSON ({exc}).") from exc
-    files = {WEIGHTS_FILE: weights, **(extra_files or {}), CONFIG_FILE: (text + "\n").encode()}
+    card = model_card(json.loads(text), name=out.resolve().name).encode()
+    files = {WEIGHTS_FILE: weights, **(extra_files or {}), CARD_FILE: card, CONFIG_FILE: (text + "\n").encode()}
     staged = {name: _stage(out / name, data) for name, data in files.items()}  # the slow part, nothing replaced
     (out / CONFIG_FILE).unlink(missing_ok=True)  # from here until the last rename the folder reads as incomplete
     for name, tmp in staged.items():  # CONFIG_FILE is last: a folder with a config.json is complete
@@ -214,11 +222,26 @@ def load_checkpoint(
         )
     model_info = meta["model"]
     try:
-        model = create(str(model_info["name"]), shape, **dict(model_info.get("config") or {}))
+        model = build_model(str(model_info["name"]), shape, **dict(model_info.get("config") or {}))
     except (ConfigError, TypeError, ValueError) as exc:
         raise CheckpointError(f"checkpoint {str(folder)!r}: cannot build its model ({exc}).") from exc
     _load_weights(folder, meta, model)
     return Checkpoint(folder, model.to(device or "cpu").eval(), meta)
+
+
+def write_model_card(folder: str | Path) -> Path:
+    """(Re)write the model card ``README.md`` of checkpoint ``folder`` from its ``config.json``.
+
+    No other file of the folder is read as weights or changed (the zoo's cards are made this way).
+
+    Raises:
+        CheckpointError: the folder has no readable pushmodels ``config.json``.
+    """
+    folder = Path(folder)
+    meta = _read_meta(folder)
+    path = folder / CARD_FILE
+    path.write_text(model_card(meta, name=folder.resolve().name), encoding="utf-8")
+    return path
 
 
 # ---------------------------------------------------------------------- helpers

@@ -1,6 +1,10 @@
 """Write the Markdown dataset card of a dataset file (what datasets/*.md are).
 
     python scripts/dataset_card.py datasets/U.h5        # -> datasets/U.md
+
+The card starts with YAML front matter in the Hugging Face style (license, tags, task_categories,
+size_categories, and under ``pushctl`` the file's SHA-256, build command, schema version and size), so the
+file and its card can be published as a Hub dataset as they are.
 """
 
 from __future__ import annotations
@@ -10,6 +14,42 @@ import math
 from pathlib import Path
 
 from pushdata import load
+from pushmodels.cards import LICENSE, front_matter
+
+TAGS = ("robotics", "pushing", "planar-pushing", "pybullet", "franka-panda", "simulation", "hdf5")
+
+
+def _size_category(n: int) -> str:
+    """The Hugging Face ``size_categories`` bucket of ``n`` rows (transitions)."""
+    for limit, label in ((1_000, "n<1K"), (10_000, "1K<n<10K"), (100_000, "10K<n<100K"),
+                         (1_000_000, "100K<n<1M"), (10_000_000, "1M<n<10M")):
+        if n < limit:
+            return label
+    return "n>10M"
+
+
+def metadata(path: Path) -> dict:
+    """The card's front matter (a dict) for the dataset at ``path``."""
+    ds = load(path)
+    summary = ds.summary()
+    return {
+        "license": LICENSE,
+        "pretty_name": f"pushctl {ds.shape.name} pushes",
+        "tags": [*TAGS, f"shape-{ds.shape.name}"],
+        "task_categories": ["robotics"],
+        "size_categories": [_size_category(ds.n_transitions)],
+        "pushctl": {
+            "file": path.name,
+            "sha256": ds.sha256,
+            "build_command": ds.command.replace("--overwrite", "").strip() if ds.command else None,
+            "schema_version": ds.schema_version,
+            "shape": ds.shape.name,
+            "trajectories": ds.n_trajectories,
+            "transitions": ds.n_transitions,
+            "seed": ds.seed,
+            "file_size_bytes": summary["file_size_bytes"],
+        },
+    }
 
 
 def card(path: Path) -> str:
@@ -18,7 +58,8 @@ def card(path: Path) -> str:
     summary, sim = ds.summary(), ds.sim_config
     bounds, shape = sim["bounds"], ds.shape
     name = path.stem
-    return f"""# Dataset card: `{path.name}`
+    return front_matter(metadata(path)) + f"""
+# Dataset card: `{path.name}`
 
 Random pushes of the **{shape.name}** shape ({shape.extent[0]:.3f} x {shape.extent[1]:.3f} m, {shape.mass} kg,
 {shape.n_perimeter} perimeter points of which {int(shape.reachable.sum())} reachable) by a simulated Franka Panda
@@ -38,6 +79,7 @@ with a {2 * shape.pusher_radius * 1000:.0f} mm rod pusher in PyBullet.
 | start poses | uniform in x {sim['start_low'][0]}..{sim['start_high'][0]} m, y {sim['start_low'][1]}..{sim['start_high'][1]} m, any heading |
 | physics | time step {sim['time_step']:.5f} s, push speed {sim['push_speed']} m/s, friction model `{sim.get('friction_model')}`, table friction {sim['table_friction']}, pusher friction {sim['pusher_friction']} |
 | size | {summary['file_size_bytes'] / 1e6:.2f} MB |
+| SHA-256 | `{ds.sha256}` |
 
 Rebuild and check it:
 ```
