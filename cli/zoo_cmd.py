@@ -109,15 +109,43 @@ def eval_command(
     checkpoint: str = typer.Argument(..., help="A zoo name (deep-U) or a checkpoint folder."),
     dataset: Path = typer.Option(None, help="Evaluate on this dataset (default: the checkpoint's held-out split)."),
     as_json: bool = typer.Option(False, "--json", help="Print the full report as JSON."),
+    plot: Path = typer.Option(None, help="Also plot predicted against simulated poses of 4 evaluated trajectories "
+                              "(open-loop rollouts) to this .png/.pdf/.svg."),
 ) -> None:
     """One-step and rolled-out errors of a checkpoint (mean and 95th percentile)."""
     import pushmodels
 
-    report = pushmodels.evaluate(pushmodels.resolve_checkpoint(checkpoint), dataset)
+    plot_path = _check_plot_path(plot) if plot is not None else None
+    loaded = pushmodels.resolve_checkpoint(checkpoint)
+    report = pushmodels.evaluate(loaded, dataset)
+    if plot_path is not None:
+        from pushmodels.evaluate import rollouts
+        from pushmodels.rollout_plot import plot_rollouts
+
+        plot_path.parent.mkdir(parents=True, exist_ok=True)
+        plot_rollouts(rollouts(loaded, dataset, count=4), loaded.shape,
+                      title=f"{loaded.name}: open-loop prediction from the start pose with the recorded pushes "
+                            f"({report.split} trajectories)").savefig(plot_path, dpi=110)
     if as_json:
         typer.echo(json.dumps(report.to_dict(), indent=2))
-        return
-    print_table(f"{checkpoint} on {report.dataset}", _REPORT_COLUMNS, _report_rows([report]))
+    else:
+        print_table(f"{checkpoint} on {report.dataset}", _REPORT_COLUMNS, _report_rows([report]))
+    if plot_path is not None:
+        typer.echo(f"wrote {plot_path}", err=as_json)
+
+
+def _check_plot_path(path: Path) -> Path:
+    """Refuse, before any work, a figure file of another type or under a file."""
+    from pushdata.errors import ConfigError
+
+    if path.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise ConfigError(f"cannot write a figure to {str(path)!r}: use a file ending in .png, .pdf or .svg.")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ConfigError(f"cannot write {str(path)!r}: {str(parent)!r} is a file, not a folder.")
+            break
+    return path
 
 
 @app.command("compare")

@@ -28,7 +28,7 @@ from pushmodels.errors import CheckpointError
 from pushmodels.loss import point_errors
 from pushmodels.plots import comparison_png
 
-__all__ = ["EvalReport", "Comparison", "evaluate", "compare", "pose_errors"]
+__all__ = ["EvalReport", "Comparison", "Rollout", "evaluate", "compare", "pose_errors", "rollouts"]
 
 
 @dataclass(frozen=True)
@@ -251,3 +251,68 @@ def compare(
             reference_horizon_mm=reports[0].horizon["no_motion_point_error_mm_mean"] if same_data else None,
         ))
     return Comparison(table, reports, written)
+
+
+@dataclass(frozen=True)
+class Rollout:
+    """One trajectory rolled out open loop by a model beside what the simulator did (world frame, m, m, rad).
+
+    Attributes:
+        trajectory: the trajectory id in the dataset.
+        simulated: ``(n + 1, 3)`` the recorded poses, the start first.
+        predicted: ``(n + 1, 3)`` the model's poses from the same start with the recorded actions (it never
+            sees the simulated poses after the start).
+        actions: ``(n, 3)`` the recorded pushes ``[p, phi, l]``.
+        point_error_mm: ``(n,)`` mean cloud-point distance between predicted and simulated pose after each push.
+    """
+
+    trajectory: int
+    simulated: np.ndarray
+    predicted: np.ndarray
+    actions: np.ndarray
+    point_error_mm: np.ndarray
+
+
+def rollouts(
+    checkpoint: str | Path | Checkpoint,
+    dataset: str | Path | DatasetLike | None = None,
+    *,
+    count: int = 4,
+    device: str | None = None,
+) -> list[Rollout]:
+    """Open-loop rollouts of the first ``count`` evaluated trajectories (see :func:`evaluate` for which).
+
+    Each trajectory is rolled out from its first state with its recorded actions, over its run of
+    consecutive steps (what :func:`evaluate`'s multi-step errors use).
+
+    Args:
+        checkpoint: a checkpoint folder or a loaded :class:`Checkpoint`.
+        dataset: as for :func:`evaluate`; by default the checkpoint's held-out trajectories.
+        count: how many trajectories (the lowest ids of the split), at least 1.
+        device: torch device for prediction.
+
+    Raises:
+        ConfigError: ``count`` below 1. CheckpointError, DatasetError: as for :func:`evaluate`.
+    """
+    from pushdata.errors import ConfigError
+
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+        raise ConfigError(f"count={count!r} must be a positive number of trajectories.")
+    if not isinstance(checkpoint, Checkpoint):
+        checkpoint = load_checkpoint(checkpoint, device=device)
+    _, arrays, _ = _resolve(checkpoint, dataset)
+    cloud = checkpoint.shape.cloud_body
+    results = []
+    for trajectory in np.unique(arrays.trajectory)[: int(count)]:
+        rows = np.flatnonzero(arrays.trajectory == trajectory)
+        rows = rows[np.argsort(arrays.step[rows], kind="stable")]
+        gaps = np.flatnonzero(np.diff(arrays.step[rows]) != 1)
+        rows = rows[: gaps[0] + 1] if len(gaps) else rows
+        simulated = np.vstack([arrays.state[rows[:1]], arrays.next_state[rows]])
+        predicted = [arrays.state[rows[0]]]
+        for action in arrays.action[rows]:
+            predicted.append(checkpoint.model.predict(predicted[-1][None], action[None], check=False)[0])
+        predicted_array = np.asarray(predicted)
+        errors = pose_errors(predicted_array[1:], simulated[1:], cloud)["point_error_mm"]
+        results.append(Rollout(int(trajectory), simulated, predicted_array, arrays.action[rows].copy(), errors))
+    return results

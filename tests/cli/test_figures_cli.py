@@ -1,0 +1,33 @@
+"""The figures the CLI writes when asked: zoo eval --plot (and refusals before any work)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from typer.testing import CliRunner
+
+from pushctl.main import app
+
+runner = CliRunner()
+ErrorLine = Callable[[Any], str]  # the `one_error_line` fixture of conftest.py
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def test_zoo_eval_plots_predicted_against_simulated_poses(tmp_path: Path) -> None:
+    result = runner.invoke(app, ["zoo", "eval", "deep-U", "--plot", "figs/rollouts.png"])
+    assert result.exit_code == 0, result.output
+    assert Path("figs/rollouts.png").read_bytes()[:8] == PNG and "wrote figs/rollouts.png" in result.stdout
+    as_json = runner.invoke(app, ["zoo", "eval", "deep-U", "--json", "--plot", "r.svg"])
+    assert as_json.exit_code == 0 and as_json.stdout.lstrip().startswith("{") and "wrote r.svg" in as_json.stderr
+    assert Path("r.svg").read_text().lstrip().startswith("<?xml")
+
+
+def test_zoo_eval_refuses_a_bad_figure_path_before_any_work(tmp_path: Path, one_error_line: ErrorLine) -> None:
+    assert "use a file ending in .png" in one_error_line(runner.invoke(app, ["zoo", "eval", "deep-U", "--plot",
+                                                                             "r.gif"]))
+    Path("afile").write_text("x")
+    assert "is a file, not a folder" in one_error_line(runner.invoke(app, ["zoo", "eval", "deep-U", "--plot",
+                                                                           "afile/r.png"]))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
