@@ -14,6 +14,7 @@ trimesh loads (its footprint on the ``z = 0`` plane becomes the polygon).
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,12 +36,32 @@ __all__ = [
     "shape_from_mesh",
     "MIN_EXTENT_M",
     "MAX_EXTENT_M",
+    "MAX_VERTICES",
+    "MAX_PERIMETER_POINTS",
+    "MAX_CLOUD_POINTS",
+    "MAX_SHAPE_FILE_BYTES",
+    "MAX_MESH_FILE_BYTES",
+    "check_shape_name",
+    "builtin_mismatch",
 ]
 
 MIN_EXTENT_M = 0.02
 """Smallest allowed bounding-box side of a shape (metres); smaller objects slip between Panda and table."""
 MAX_EXTENT_M = 0.5
 """Largest allowed bounding-box side (metres); a larger object does not fit the Panda's workspace."""
+
+MAX_VERTICES = 256
+"""Most outline vertices a shape may have (after dropping repeated ones); more make every push crawl."""
+MAX_PERIMETER_POINTS = 1024
+"""Largest perimeter look-up table ``n_perimeter`` (the paper uses 48)."""
+MAX_CLOUD_POINTS = 4096
+"""Largest body-frame point cloud ``n_cloud`` (the default is 64)."""
+MAX_SHAPE_FILE_BYTES = 1_000_000
+"""Largest shape JSON file read (a 256-vertex outline takes about 12 kB)."""
+MAX_MESH_FILE_BYTES = 200_000_000
+"""Largest mesh file read."""
+_MAX_NAME_LENGTH = 64
+_NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]*")
 
 _MIN_AREA_M2 = 1e-5
 
@@ -82,17 +103,22 @@ class Shape:
     cloud_body: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        polygon = _clean_polygon(self.name, self.polygon_body)
+        check_shape_name(self.name)
         for attr, low, high in (("thickness", 0.005, 0.3), ("mass", 1e-3, 20.0), ("friction", 0.0, 3.0),
                                 ("pusher_radius", 5e-4, 0.05)):
-            value = float(getattr(self, attr))
+            value = getattr(self, attr)
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+                raise ShapeError(f"shape {self.name!r}: {attr} must be a number, got {value!r}.")
             if not (np.isfinite(value) and low <= value <= high):
                 raise ShapeError(f"shape {self.name!r}: {attr}={value!r} is outside [{low}, {high}].")
-        if int(self.n_perimeter) < 4 or int(self.n_cloud) < 3:
-            raise ShapeError(
-                f"shape {self.name!r}: n_perimeter={self.n_perimeter} must be >= 4 and "
-                f"n_cloud={self.n_cloud} >= 3."
-            )
+        for attr, low, high in (("n_perimeter", 4, MAX_PERIMETER_POINTS), ("n_cloud", 3, MAX_CLOUD_POINTS),
+                                ("cloud_seed", 0, 2**63 - 1)):
+            value = getattr(self, attr)
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+                raise ShapeError(f"shape {self.name!r}: {attr} must be an integer, got {value!r}.")
+            if not low <= value <= high:
+                raise ShapeError(f"shape {self.name!r}: {attr}={value!r} is outside [{low}, {high}].")
+        polygon = _clean_polygon(self.name, self.polygon_body)
         object.__setattr__(self, "polygon_body", polygon)
         points, normals = _perimeter_table(polygon, int(self.n_perimeter))
         reachable = _reachable_points(polygon, points, normals, float(self.pusher_radius))
@@ -144,11 +170,13 @@ class Shape:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Shape:
         """Inverse of :meth:`to_dict`; raises :class:`ShapeError` on missing or bad fields."""
+        if not isinstance(data, dict):
+            raise ShapeError(f"bad shape description: expected a JSON object, got {type(data).__name__}.")
         try:
             kwargs = dict(data)
             kwargs["polygon_body"] = np.asarray(kwargs["polygon_body"], dtype=float)
             return cls(**kwargs)
-        except (KeyError, TypeError, ValueError) as exc:
+        except (KeyError, TypeError, ValueError, OverflowError) as exc:
             raise ShapeError(f"bad shape description ({exc}); expected the keys of Shape.to_dict().") from exc
 
     def with_options(self, **changes: Any) -> Shape:
@@ -177,10 +205,43 @@ class Shape:
 
 
 # ---------------------------------------------------------------------- validation and derived tables
+def check_shape_name(name: Any) -> str:
+    """Return ``name`` if it is a safe shape name, else raise :class:`ShapeError`.
+
+    Shape names end up in file names (``U.png``, ``datasets/U.h5``, ``checkpoints/deep-U``), so a name read
+    from a file must be one plain path component: 1 to 64 letters, digits, ``_``, ``-``, ``+`` or ``.``, not
+    starting with ``.`` or ``-`` (no ``/``, ``..``, absolute paths, spaces or control characters).
+    """
+    if not isinstance(name, str) or len(name) > _MAX_NAME_LENGTH or not _NAME_PATTERN.fullmatch(name):
+        shown = repr(name) if len(repr(name)) <= 80 else repr(name)[:77] + "..."
+        raise ShapeError(f"shape name {shown} is not allowed: use 1 to {_MAX_NAME_LENGTH} letters, digits, "
+                         "'_', '-', '+' or '.' (it becomes part of file names), e.g. \"my_part\".")
+    return name
+
+
+def builtin_mismatch(shape: Shape) -> str | None:
+    """Why ``shape`` may not carry the name of a built-in shape (None when it may).
+
+    A shape named ``"U"``, ``"L"`` or ``"M"`` must have that built-in's polygon: names select pretrained
+    models and default file names, so a U geometry labelled L would silently use the wrong model.
+    """
+    factory = _REGISTRY.get(shape.name)
+    if factory is None:
+        return None
+    reference = factory(n_perimeter=int(shape.n_perimeter), pusher_radius=float(shape.pusher_radius),
+                        n_cloud=int(shape.n_cloud), cloud_seed=int(shape.cloud_seed))
+    if reference.polygon_body.shape == shape.polygon_body.shape and np.allclose(
+            reference.polygon_body, shape.polygon_body, atol=1e-6):
+        return None
+    return (f"the shape is named {shape.name!r} like the built-in shape but has another outline "
+            f"({len(shape.polygon_body)} vertices, {shape.extent[0]:.3f} x {shape.extent[1]:.3f} m); "
+            "give it its own name")
+
+
 def _clean_polygon(name: str, vertices: Any) -> np.ndarray:
     try:
         poly = np.asarray(vertices, dtype=float)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise ShapeError(f"shape {name!r}: vertices must be a list of [x, y] pairs in metres ({exc}).") from exc
     if poly.ndim != 2 or poly.shape[1] != 2:
         raise ShapeError(f"shape {name!r}: vertices must have shape (V, 2), got {poly.shape}.")
@@ -192,6 +253,13 @@ def _clean_polygon(name: str, vertices: Any) -> np.ndarray:
     poly = poly[keep]
     if len(poly) < 3:
         raise ShapeError(f"shape {name!r}: a polygon needs at least 3 distinct vertices, got {len(poly)}.")
+    if len(poly) > MAX_VERTICES:
+        raise ShapeError(f"shape {name!r}: {len(poly)} vertices, more than the limit of {MAX_VERTICES}; "
+                         "simplify the outline (e.g. shapely's simplify with a 1 mm tolerance).")
+    spread = np.linalg.svd(poly - poly.mean(0), compute_uv=False)
+    if spread[1] <= 1e-9 * max(1.0, float(spread[0])):
+        raise ShapeError(f"shape {name!r}: all {len(poly)} vertices lie on one straight line, so the polygon "
+                         "has no area; list the corners of the outline.")
     if not LinearRing(poly).is_simple:
         raise ShapeError(
             f"shape {name!r}: the polygon is self-intersecting; list the vertices in order around the "
@@ -327,31 +395,62 @@ def shape_from_json(path: str | Path, **options: Any) -> Shape:
     ``units`` (default metres) scales vertices and thickness. Other keys are :class:`Shape` arguments.
     """
     path = Path(path)
-    if not path.is_file():
-        raise ShapeError(f"shape file {str(path)!r} does not exist.")
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ShapeError(f"shape file {str(path)!r} is not valid JSON: {exc}.") from exc
+    data = _read_shape_json(path)
     if not isinstance(data, dict) or "vertices" not in data:
         raise ShapeError(f"shape file {str(path)!r} needs a 'vertices' list of [x, y] pairs.")
-    scale = {"m": 1.0, "cm": 0.01, "mm": 0.001}.get(str(data.pop("units", "m")))
+    units = data.pop("units", "m")
+    scale = {"m": 1.0, "cm": 0.01, "mm": 0.001}.get(units) if isinstance(units, str) else None
     if scale is None:
-        raise ShapeError(f"shape file {str(path)!r}: 'units' must be one of 'm', 'cm', 'mm'.")
+        raise ShapeError(f"shape file {str(path)!r}: 'units' must be one of 'm', 'cm', 'mm', got {units!r}.")
     vertices = data.pop("vertices")
-    try:
-        vertices = np.asarray(vertices, dtype=float) * scale
-    except (TypeError, ValueError) as exc:
-        raise ShapeError(f"shape file {str(path)!r}: 'vertices' must be [x, y] number pairs ({exc}).") from exc
+    if not isinstance(vertices, list) or len(vertices) > 4 * MAX_VERTICES:
+        count = f"{len(vertices)} entries" if isinstance(vertices, list) else type(vertices).__name__
+        raise ShapeError(f"shape file {str(path)!r}: 'vertices' must be a list of at most {MAX_VERTICES} "
+                         f"[x, y] pairs, got {count}.")
+    if not all(isinstance(v, list) and len(v) == 2 and all(_is_number(c) for c in v) for v in vertices):
+        raise ShapeError(f"shape file {str(path)!r}: 'vertices' must be [x, y] number pairs.")
+    vertices = np.asarray(vertices, dtype=float) * scale
     if "thickness" in data:
+        if not _is_number(data["thickness"]):
+            raise ShapeError(f"shape file {str(path)!r}: thickness must be a number, got {data['thickness']!r}.")
         data["thickness"] = float(data["thickness"]) * scale
-    name = str(data.pop("name", path.stem))
+    name = data.pop("name", _name_from_stem(path))
     allowed = {"thickness", "mass", "friction", "n_perimeter", "pusher_radius", "n_cloud", "cloud_seed"}
     unknown = set(data) - allowed
     if unknown:
-        raise ShapeError(f"shape file {str(path)!r}: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}.")
+        raise ShapeError(f"shape file {str(path)!r}: unknown keys {sorted(unknown)[:5]}; allowed: {sorted(allowed)}.")
     data.update(options)
-    return Shape(name, vertices, **data)
+    shape = Shape(check_shape_name(name), vertices, **data)
+    reserved = builtin_mismatch(shape)
+    if reserved:
+        raise ShapeError(f"shape file {str(path)!r}: {reserved}.")
+    return shape
+
+
+def _name_from_stem(path: Path) -> str:
+    """A file's stem as a shape name, with characters that may not appear in names replaced by ``_``."""
+    name = re.sub(r"[^A-Za-z0-9_.+-]", "_", path.stem)[:_MAX_NAME_LENGTH]
+    return "_" + name[1:] if name[:1] in {".", "-", "+", ""} else name
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _read_shape_json(path: Path) -> Any:
+    """The parsed JSON of a shape file, bounded in size and nesting."""
+    if not path.is_file():
+        raise ShapeError(f"shape file {str(path)!r} does not exist.")
+    size = path.stat().st_size
+    if size > MAX_SHAPE_FILE_BYTES:
+        raise ShapeError(f"shape file {str(path)!r} is {size / 1e6:.1f} MB, more than the limit of "
+                         f"{MAX_SHAPE_FILE_BYTES / 1e6:.0f} MB for a shape description.")
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except RecursionError as exc:
+        raise ShapeError(f"shape file {str(path)!r} is nested too deeply to be a shape description.") from exc
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise ShapeError(f"shape file {str(path)!r} is not valid JSON: {exc}.") from exc
 
 
 def shape_from_mesh(path: str | Path, scale: float = 1.0, **options: Any) -> Shape:
@@ -367,6 +466,9 @@ def shape_from_mesh(path: str | Path, scale: float = 1.0, **options: Any) -> Sha
     path = Path(path)
     if not path.is_file():
         raise ShapeError(f"mesh file {str(path)!r} does not exist.")
+    if path.stat().st_size > MAX_MESH_FILE_BYTES:
+        raise ShapeError(f"mesh file {str(path)!r} is {path.stat().st_size / 1e6:.0f} MB, more than the limit of "
+                         f"{MAX_MESH_FILE_BYTES / 1e6:.0f} MB; decimate the mesh first.")
     try:
         mesh = trimesh.load(str(path), force="mesh")
     except Exception as exc:  # trimesh raises many types for bad files
@@ -386,7 +488,11 @@ def shape_from_mesh(path: str | Path, scale: float = 1.0, **options: Any) -> Sha
     footprint = footprint.simplify(1e-5)
     vertices = np.asarray(footprint.exterior.coords)[:-1]
     options.setdefault("thickness", float(np.clip(mesh.extents[2], 0.005, 0.3)))
-    return Shape(options.pop("name", path.stem), vertices, **options)
+    shape = Shape(check_shape_name(options.pop("name", _name_from_stem(path))), vertices, **options)
+    reserved = builtin_mismatch(shape)
+    if reserved:
+        raise ShapeError(f"mesh file {str(path)!r}: {reserved}.")
+    return shape
 
 
 

@@ -67,7 +67,7 @@ def test_cloud_is_inside_and_deterministic() -> None:
     ("vertices", "message"),
     [
         ([(0, 0), (0.1, 0)], "at least 3"),
-        ([(0, 0), (0.1, 0), (0.2, 0)], "self-intersecting|zero"),
+        ([(0, 0), (0.1, 0), (0.2, 0)], "one straight line"),
         ([(0, 0), (0.1, 0.1), (0.1, 0), (0, 0.1)], "self-intersecting"),
         ([(0, 0), (100, 0), (100, 100), (0, 100)], "millimetres"),
         ([(0, 0), (0.001, 0), (0.001, 0.001)], "zero|outside"),
