@@ -29,10 +29,11 @@ import numpy as np
 import torch
 
 from pushcontrol.sdf import ShapeSDF
-from pushcontrol.tasks import WORKSPACE_HIGH, WORKSPACE_LOW, Obstacle, Task
 from pushdata.config import check_config_keys
 from pushdata.errors import ConfigError
 from pushdata.shapes import Shape
+from pushdata.sim.scene import Box, Workspace
+from pushdata.tasks import DEFAULT_WORKSPACE, Task
 
 __all__ = [
     "CostWeights",
@@ -87,7 +88,7 @@ class CostWeights:
         return cls(**data)
 
 
-def obstacle_corner_points(obstacles: tuple[Obstacle, ...] | list[Obstacle]) -> np.ndarray:
+def obstacle_corner_points(obstacles: tuple[Box, ...] | list[Box]) -> np.ndarray:
     """``(4 B, 2)`` world-frame corners of the box obstacles (m)."""
     return np.concatenate([o.corners() for o in obstacles]) if obstacles else np.zeros((0, 2))
 
@@ -226,7 +227,8 @@ class TaskCost:
         weights: term weights.
         device: torch device of the tensors it will be called with.
         dtype: torch dtype of those tensors.
-        workspace: ``(low, high)`` corners (m) of the allowed centre region; the simulator's by default.
+        workspace: the allowed centre region, a :class:`~pushdata.sim.scene.Workspace` (or its ``(low, high)``
+            corners, m); the simulator's default workspace by default.
     """
 
     def __init__(
@@ -236,12 +238,14 @@ class TaskCost:
         weights: CostWeights | None = None,
         device: str | torch.device = "cpu",
         dtype: torch.dtype = torch.float32,
-        workspace: tuple[tuple[float, float], tuple[float, float]] | None = None,
+        workspace: Workspace | tuple[tuple[float, float], tuple[float, float]] | None = None,
     ) -> None:
         self.task, self.shape = task, shape
         self.weights = weights if weights is not None else CostWeights()
         self.device, self.dtype = torch.device(device), dtype
-        low, high = workspace if workspace is not None else (WORKSPACE_LOW, WORKSPACE_HIGH)
+        region = workspace if isinstance(workspace, Workspace) else (
+            DEFAULT_WORKSPACE if workspace is None else Workspace(*workspace))
+        low, high = region.low, region.high
         as_tensor = lambda v: torch.tensor(np.asarray(v, dtype=float), dtype=dtype, device=device)  # noqa: E731
         like = as_tensor(0.0)
         self._cloud_h = _homogeneous(shape.cloud_body, like)
@@ -252,8 +256,7 @@ class TaskCost:
         self._edges_h = torch.cat([_homogeneous(polygon, like), _homogeneous(edges, like, w=0.0)], dim=1)
         self._inv_length = as_tensor(1.0 / np.linalg.norm(edges, axis=1))
         margin = self.weights.obstacle_margin
-        boxes = tuple(Obstacle(o.centre, (o.size[0] + 2 * margin, o.size[1] + 2 * margin), o.yaw)
-                      for o in task.obstacles)
+        boxes = tuple(box.inflated(margin) for box in task.obstacles)
         self._boxes = as_tensor([[*o.centre, *o.size, o.yaw] for o in boxes]).reshape(-1, 5)
         self._corners_h = _homogeneous(obstacle_corner_points(boxes), like)
         self._sdf = ShapeSDF(polygon, device=device, dtype=dtype)

@@ -1,11 +1,11 @@
-"""Errors of the control layer; all derive from :class:`pushdata.errors.PushctlError`."""
+"""Errors of the control layer; all derive from :class:`pushdata.errors.PushctlError`.
+
+:class:`TaskError` lives in :mod:`pushdata.errors` (tasks are plain data of :mod:`pushdata.tasks`) and is
+re-exported here, so ``pushcontrol.TaskError is pushdata.errors.TaskError``.
+"""
 
 from __future__ import annotations
 
-from pushdata.errors import PushctlError
+from pushdata.errors import TaskError
 
 __all__ = ["TaskError"]
-
-
-class TaskError(PushctlError):
-    """A task is unknown, or a task file is unreadable, incomplete or describes an impossible task."""

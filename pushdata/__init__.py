@@ -6,6 +6,7 @@ Subpackages, one job each:
 - :mod:`pushdata.sim`: :class:`PushSim`, the Panda pushing simulator, and its :class:`SimConfig`.
 - :mod:`pushdata.format`: the dataset file format, readers (:func:`load`), writer, validation, shards.
 - :mod:`pushdata.collect`: seeded, resumable dataset builds on local workers or Ray.
+- :mod:`pushdata.tasks`: :class:`Task` files (start, goal, :class:`Box` obstacles, budget) and their registry.
 
 This package never imports torch. The simulator and the collector (PyBullet) load on first use.
 """
@@ -21,11 +22,13 @@ from pushdata.errors import (
     SchemaVersionError,
     ShapeError,
     SimulationError,
+    TaskError,
 )
 from pushdata.format import Dataset, DatasetLike, ShardedDataset, load, merge_datasets
 from pushdata.shapes import Shape, get_shape, list_shapes
 from pushdata.sim.config import ActionBounds, SimConfig
-
+from pushdata.sim.scene import Box, Workspace
+from pushdata.tasks import Task, get_task, list_tasks, load_task, register_task, save_task
 
 _LAZY = {
     "PushSim": "pushdata.sim.simulator",
@@ -47,6 +50,7 @@ def __getattr__(name: str) -> Any:
 __all__ = [
     "ActionBounds",
     "ActionError",
+    "Box",
     "CollectConfig",
     "ConfigError",
     "Dataset",
@@ -61,10 +65,18 @@ __all__ = [
     "ShardedDataset",
     "SimConfig",
     "SimulationError",
+    "Task",
+    "TaskError",
+    "Workspace",
     "__version__",
     "build_dataset",
     "get_shape",
+    "get_task",
     "list_shapes",
+    "list_tasks",
     "load",
+    "load_task",
     "merge_datasets",
+    "register_task",
+    "save_task",
 ]

@@ -2,7 +2,7 @@
 
 Every error a user can cause derives from :class:`PushctlError`. Messages say what was wrong (quoting the
 value received) and what to do about it. The CLI turns any ``PushctlError`` into one line on stderr and a
-non-zero exit code. Higher layers (``pushmodels``, ``pushcontrol``) add their own subclasses of these.
+non-zero exit code. Higher layers (``pushmodels``) add their own subclasses of these.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ __all__ = [
     "DatasetError",
     "SchemaVersionError",
     "MissingDependencyError",
+    "TaskError",
     "unknown_name_message",
 ]
 
@@ -61,6 +62,14 @@ class SchemaVersionError(DatasetError):
 
 class MissingDependencyError(PushctlError):
     """An optional dependency is not installed; the message gives the install command."""
+
+
+class TaskError(PushctlError):
+    """A task is unknown, or a task file is unreadable, incomplete or describes an impossible task.
+
+    Defined here because tasks are plain data of :mod:`pushdata.tasks`; ``pushcontrol.TaskError`` is this
+    class, and the control layer also raises it for closed-loop problems (a model for another shape, ...).
+    """
 
 
 def unknown_name_message(kind: str, name: str, choices: Iterable[str]) -> str:

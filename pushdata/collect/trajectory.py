@@ -90,7 +90,7 @@ def sample_action(shape: Shape, state: np.ndarray, sim_config: Any, rng: np.rand
                   max_redraws: int = 20) -> np.ndarray:
     """Draw a random action ``[p, phi, l]`` for ``state`` (world frame), see the module docstring."""
     bounds = sim_config.bounds
-    low, high = np.asarray(sim_config.workspace_low, float), np.asarray(sim_config.workspace_high, float)
+    workspace = sim_config.workspace
     reach_low, reach_high = _REACH_M
     reachable = shape.reachable_indices
     margin = 0.5 * float(shape.extent.max())  # keep the whole object, not just its centre, in the workspace
@@ -105,7 +105,7 @@ def sample_action(shape: Shape, state: np.ndarray, sim_config: Any, rng: np.rand
         nominal = state[:2] + action[2] * direction_world
         rod_start, rod_end = rod_line_world(shape, state, action, sim_config.standoff)
         reach = np.linalg.norm(np.stack([rod_start, rod_end]), axis=1)
-        if ((nominal >= low + margin).all() and (nominal <= high - margin).all()
+        if (workspace.contains(nominal, margin)
                 and ((reach > reach_low) & (reach < reach_high)).all()
                 and approach_is_clear(shape, state, action, sim_config.standoff)):
             break

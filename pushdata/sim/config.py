@@ -17,6 +17,7 @@ import numpy as np
 
 from pushdata.config import check_config_keys, check_int, check_range, check_xy
 from pushdata.errors import ConfigError
+from pushdata.sim.scene import Workspace
 
 __all__ = ["FRICTION_MODELS", "ActionBounds", "SimConfig"]
 
@@ -214,6 +215,16 @@ class SimConfig:
                 )
         if not isinstance(self.bounds, ActionBounds):
             raise ConfigError(f"SimConfig.bounds must be an ActionBounds, got {type(self.bounds).__name__}.")
+
+    @property
+    def workspace(self) -> Workspace:
+        """The :class:`~pushdata.sim.scene.Workspace` ``workspace_low .. workspace_high``."""
+        return Workspace(self.workspace_low, self.workspace_high)
+
+    @property
+    def table(self) -> Workspace:
+        """The table top ``table_low .. table_high`` as a :class:`~pushdata.sim.scene.Workspace`."""
+        return Workspace(self.table_low, self.table_high)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON form (tuples become lists, ``bounds`` a nested dict)."""

@@ -61,7 +61,7 @@ from shapely.geometry import Polygon
 
 from pushdata.errors import ConfigError, SimulationError
 from pushdata.format.schema import FAILURE_REASONS
-from pushdata.shapes.polygon import body_to_world, wrap_angle
+from pushdata.planar import body_to_world, wrap_angle, yaw_from_quaternion
 from pushdata.shapes.shape import Shape
 from pushdata.sim.actions import (
     approach_is_clear,
@@ -74,6 +74,7 @@ from pushdata.sim.body import SupportFriction, create_object_body, create_table
 from pushdata.sim.config import SimConfig
 from pushdata.sim.obstacles import BoxObstacle, create_obstacle_body, max_obstacle_height
 from pushdata.sim.panda import FINGERTIP_IN_HAND, ROD_TOP_IN_HAND, PandaArm, TrapezoidProfile
+from pushdata.sim.scene import Box
 
 __all__ = ["FAILURE_REASONS", "REACH_M", "PushResult", "SimStats", "PushSim"]
 
@@ -276,12 +277,29 @@ class PushSim:
         return tuple(self._obstacles)
 
     def add_obstacle(self, centre_xy: Any, size_xy: Any, yaw: float = 0.0, height: float = 0.05) -> BoxObstacle:
-        """Put a static box on the table (see the module docstring for how pushes treat it).
+        """Put a static box on the table: ``add_box(Box(centre_xy, size_xy, yaw), height)``.
 
         Args:
             centre_xy: ``(x, y)`` of the box centre, world frame (m).
             size_xy: ``(sx, sy)`` side lengths along the box's own axes (m), each in ``(0, 1]``.
             yaw: rotation of the box about ``z`` (rad).
+            height: box height (m), see :meth:`add_box`.
+
+        Raises:
+            ConfigError: bad values (the message names the argument).
+        """
+        try:
+            box = Box(centre_xy, size_xy, yaw)
+        except ConfigError as exc:
+            raise ConfigError(f"add_obstacle(centre_xy={centre_xy!r}, size_xy={size_xy!r}, yaw={yaw!r}): {exc}") \
+                from exc
+        return self.add_box(box, height)
+
+    def add_box(self, box: Box, height: float = 0.05) -> BoxObstacle:
+        """Put ``box`` on the table as a static obstacle (see the module docstring for how pushes treat it).
+
+        Args:
+            box: the footprint (:class:`~pushdata.sim.scene.Box`).
             height: box height (m); at most the fingertips' height during a push minus 5 mm (about 0.10 m
                 with the default rod).
 
@@ -289,13 +307,11 @@ class PushSim:
             The :class:`~pushdata.sim.obstacles.BoxObstacle` with its PyBullet ``body_id``.
 
         Raises:
-            ConfigError: bad values (see :meth:`BoxObstacle.checked`).
+            ConfigError: a bad height (see :meth:`BoxObstacle.checked`).
         """
         protrusion = ROD_TOP_IN_HAND + self.config.pusher_length - FINGERTIP_IN_HAND
-        record = BoxObstacle.checked(centre_xy, size_xy, yaw, height,
-                                     max_obstacle_height(self.config.pusher_height, protrusion))
-        body = create_obstacle_body(self._client, record)
-        obstacle = BoxObstacle(record.centre, record.size, record.yaw, record.height, body)
+        record = BoxObstacle.checked(box, height, max_obstacle_height(self.config.pusher_height, protrusion))
+        obstacle = BoxObstacle(record.box, record.height, create_obstacle_body(self._client, record))
         self._obstacles.append(obstacle)
         if self._overlapped_obstacle(self._state) is not None:
             self._failure = "obstacle_collision"  # the object sits inside the new box: it must be placed anew
@@ -315,14 +331,14 @@ class PushSim:
             return None
         core = Polygon(body_to_world(self.shape.polygon_body, state)).buffer(-_OVERLAP_TOLERANCE)
         for i, obstacle in enumerate(self._obstacles):
-            if core.intersects(obstacle.footprint()):
+            if core.intersects(obstacle.box.footprint()):
                 return i
         return None
 
     def _check_rod_path(self, rod_start: np.ndarray, rod_end: np.ndarray) -> None:
         radius = float(self.shape.pusher_radius)
         for i, obstacle in enumerate(self._obstacles):
-            if obstacle.height > self.config.pusher_height and obstacle.blocks_segment(rod_start, rod_end, radius):
+            if obstacle.height > self.config.pusher_height and obstacle.box.blocks_segment(rod_start, rod_end, radius):
                 raise SimulationError(
                     "obstacle_collision",
                     f"the rod's path {np.round(rod_start, 4).tolist()} -> {np.round(rod_end, 4).tolist()} hits "
@@ -450,16 +466,16 @@ class PushSim:
     def _read_state(self) -> np.ndarray:
         cfg = self.config
         position, orientation = self._p.getBasePositionAndOrientation(self._object, physicsClientId=self._client)
-        matrix = np.array(self._p.getMatrixFromQuaternion(orientation)).reshape(3, 3)
-        state = np.array([position[0], position[1], wrap_angle(math.atan2(matrix[1, 0], matrix[0, 0]))])
-        tilt = math.acos(min(1.0, max(-1.0, matrix[2, 2])))
+        state = np.array([position[0], position[1], wrap_angle(yaw_from_quaternion(orientation))])
+        up_z = self._p.getMatrixFromQuaternion(orientation)[8]  # z component of the body's z axis
+        tilt = math.acos(min(1.0, max(-1.0, up_z)))
         where = np.round(state, 4).tolist()
         failure = None
-        if not (_inside(state[:2], cfg.table_low, cfg.table_high) and position[2] > -self.shape.thickness):
+        if not (cfg.table.contains(state[:2]) and position[2] > -self.shape.thickness):
             failure = ("off_table", f"the object left the table: state {where}, z={position[2]:.3f} m.")
         elif tilt > cfg.max_tilt:
             failure = ("tipped", f"the object tipped over: tilt {tilt:.3f} rad > max_tilt {cfg.max_tilt} rad.")
-        elif not _inside(state[:2], cfg.workspace_low, cfg.workspace_high):
+        elif not cfg.workspace.contains(state[:2]):
             failure = ("out_of_workspace", f"the object left the workspace {cfg.workspace_low}..{cfg.workspace_high}: "
                        f"state {where}.")
         if failure is not None:
@@ -475,7 +491,7 @@ class PushSim:
             raise ConfigError(f"state {state!r} must be three numbers [x, y, theta] ({exc}).") from exc
         if values.shape != (3,) or not np.isfinite(values).all():
             raise ConfigError(f"state must be three finite numbers [x, y, theta], got {state!r}.")
-        if not _inside(values[:2], self.config.workspace_low, self.config.workspace_high):
+        if not self.config.workspace.contains(values[:2]):
             raise ConfigError(
                 f"state {values.tolist()!r} is outside the workspace {self.config.workspace_low}.."
                 f"{self.config.workspace_high} (m); place the object inside it."
@@ -538,6 +554,3 @@ def _check_rod_fits(shape: Shape, cfg: SimConfig) -> None:
             f"({shape.thickness} m thick): the rod would pass over it; lower pusher_height."
         )
 
-
-def _inside(xy: np.ndarray, low: tuple[float, float], high: tuple[float, float]) -> bool:
-    return bool(low[0] <= xy[0] <= high[0] and low[1] <= xy[1] <= high[1])

@@ -1,4 +1,4 @@
-"""Tasks: the built-in files, the registry, round trips through TOML and JSON, and clear errors for bad files."""
+"""Tasks (plain data in pushdata, no torch): built-in files, registry, TOML/JSON round trips, clear errors."""
 
 from __future__ import annotations
 
@@ -10,10 +10,22 @@ import numpy as np
 import pytest
 from shapely.geometry import Polygon
 
-from pushcontrol import Obstacle, Task, TaskError, get_task, list_tasks, load_task, register_task, save_task
-from pushcontrol import tasks as tasks_module
-from pushcontrol.tasks import WORKSPACE_HIGH, WORKSPACE_LOW
 from pushdata import PushctlError, get_shape, list_shapes
+from pushdata.errors import ConfigError
+from pushdata.sim.scene import MAX_BOX_SIDE, Box
+from pushdata.tasks import (
+    DEFAULT_WORKSPACE,
+    Task,
+    TaskError,
+    get_task,
+    list_tasks,
+    load_task,
+    register_task,
+    save_task,
+)
+from pushdata.tasks import registry as registry_module
+
+WORKSPACE_LOW, WORKSPACE_HIGH = DEFAULT_WORKSPACE.low, DEFAULT_WORKSPACE.high
 
 GOOD = """
 name = "mine"
@@ -77,7 +89,7 @@ def test_obstacle_task_blocks_the_straight_path_but_not_the_way_round(shape_name
 def test_round_trip_through_files(tmp_path: Path, suffix: str) -> None:
     task = load_task(write(tmp_path, GOOD.replace("a user task", 'pousser l\'objet \\"vite\\" \u2192 \U0001F680')))
     assert task.description == 'pousser l\'objet "vite" \u2192 \U0001F680'
-    assert task.obstacles == (Obstacle(centre=(0.55, 0.0), size=(0.02, 0.02), yaw=0.3),)
+    assert task.obstacles == (Box(centre=(0.55, 0.0), size=(0.02, 0.02), yaw=0.3),)
     assert Task.from_dict(task.to_dict()) == task
     path = save_task(task, tmp_path / f"copy{suffix}")
     assert load_task(path) == task
@@ -89,7 +101,7 @@ def test_round_trip_through_files(tmp_path: Path, suffix: str) -> None:
 
 def test_register_a_user_task_and_duplicates_are_refused(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     list_tasks()  # load the built-ins, then register into a copy that the test throws away
-    monkeypatch.setattr(tasks_module, "_REGISTRY", dict(tasks_module._REGISTRY))
+    monkeypatch.setattr(registry_module, "_REGISTRY", dict(registry_module._REGISTRY))
     task = load_task(write(tmp_path, GOOD.replace('"mine"', '"mine-registered"')))
     register_task(task)
     assert get_task("mine-registered") == task
@@ -143,6 +155,36 @@ def test_bad_paths_and_formats(tmp_path: Path) -> None:
 
 def test_check_shape_refuses_a_start_overlapping_an_obstacle() -> None:
     task = Task("tight", start=(0.5, 0.0, 0.0), goal=(0.5, 0.2, 0.0),
-                obstacles=(Obstacle(centre=(0.58, 0.0), size=(0.04, 0.04)),))
+                obstacles=(Box(centre=(0.58, 0.0), size=(0.04, 0.04)),))
     with pytest.raises(TaskError, match="overlaps obstacle 0"):
         task.check_shape(get_shape("M"))  # the M is 0.18 m wide: its side reaches x = 0.59
+
+
+def test_one_box_rule_for_tasks_and_the_simulator() -> None:
+    """Sides in (0, 1] m everywhere; a 0.8 m wall (refused by tasks before the two box types merged) is fine."""
+    wall = Task("wall", start=(0.4, -0.2, 0.0), goal=(0.4, 0.2, 0.0),
+                obstacles=(Box(centre=(0.7, 0.0), size=(0.04, 0.8)),))
+    assert wall.obstacles[0].size == (0.04, 0.8) and MAX_BOX_SIDE == 1.0
+    with pytest.raises(ConfigError, match=r"obstacle size \[1\.5, 0\.1\] must be two side lengths in \(0, 1\]"):
+        Box(centre=(0.5, 0.0), size=(1.5, 0.1))
+    assert Box((0.5, 0.0), (0.1, 0.1), yaw=4.0).yaw == pytest.approx(4.0 - 2 * math.pi)
+    assert Box((0.5, 0.0), (0.1, 0.1)).inflated(0.01).size == pytest.approx((0.12, 0.12))
+
+
+def test_pushcontrol_keeps_re_exporting_the_task_api() -> None:
+    import pushcontrol
+    import pushdata.errors
+    from pushcontrol import tasks as control_tasks
+
+    assert pushcontrol.Task is Task and pushcontrol.get_task is get_task and pushcontrol.Obstacle is Box
+    assert pushcontrol.TaskError is TaskError is pushdata.errors.TaskError and issubclass(TaskError, PushctlError)
+    assert (control_tasks.WORKSPACE_LOW, control_tasks.WORKSPACE_HIGH) == (WORKSPACE_LOW, WORKSPACE_HIGH)
+
+
+def test_tasks_load_without_torch() -> None:
+    import subprocess
+    import sys
+
+    code = ("import sys, pushdata.tasks as t; t.get_task('obstacle'); "
+            "assert 'torch' not in sys.modules and 'pybullet' not in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True)
