@@ -90,11 +90,6 @@ class ActionSpace:
         """Number of action dimensions ``A``."""
         return len(self.low)
 
-    @property
-    def continuous(self) -> tuple[int, ...]:
-        """Indices of the real-valued dimensions."""
-        return tuple(d for d in range(self.dim) if d not in self.discrete)
-
     def num_values(self, d: int) -> int:
         """Number of integer values of discrete dimension ``d``."""
         return int(self.high[d] - self.low[d]) + 1

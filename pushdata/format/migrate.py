@@ -19,11 +19,11 @@ import numpy as np
 
 from pushdata.errors import DatasetError, SchemaVersionError
 from pushdata.format import schema as S
-from pushdata.format.records import TrajectoryRecord, clouds_world
+from pushdata.format.records import TrajectoryRecord
 from pushdata.format.writer import write_dataset
 from pushdata.shapes.shape import Shape
 
-__all__ = ["upgrade_file", "write_v0_file"]
+__all__ = ["upgrade_file"]
 
 
 def _read_v0(f: h5py.File) -> tuple[Shape, list[TrajectoryRecord], dict[str, Any]]:
@@ -70,19 +70,3 @@ def upgrade_file(path: str | Path, out: str | Path | None = None, *, overwrite: 
     return write_dataset(out, shape, records, seed=meta["seed"], sim_config=meta["sim_config"],
                          collect_config={"upgraded_from": str(path), "from_schema": version},
                          command=f"pushctl dataset upgrade {path}", overwrite=overwrite)
-
-
-def write_v0_file(path: str | Path, shape: Shape, records: list[TrajectoryRecord], seed: int = 0) -> Path:
-    """Write records in the old ``0.1.0`` flat layout (used by tests of the upgrade path)."""
-    rows = [(r.states[i], r.actions[i], r.states[i + 1], r.index) for r in records for i in range(len(r.actions))]
-    x_t = np.array([r[0] for r in rows])
-    x_t1 = np.array([r[2] for r in rows])
-    with h5py.File(path, "w") as f:
-        f.attrs.update({"format": S.FORMAT_NAME, "schema_version": "0.1.0", "shape": json.dumps(shape.to_dict()),
-                        "seed": seed, "sim_config": "{}"})
-        group = f.create_group("transitions")
-        group["x_t"], group["u_t"], group["x_t1"] = x_t, np.array([r[1] for r in rows]), x_t1
-        group["trajectory"] = np.array([r[3] for r in rows])
-        group["cloud_t"] = clouds_world(shape.cloud_body, x_t).astype(np.float32)
-        group["cloud_t1"] = clouds_world(shape.cloud_body, x_t1).astype(np.float32)
-    return Path(path)

@@ -179,12 +179,6 @@ class Shape:
         except (KeyError, TypeError, ValueError, OverflowError) as exc:
             raise ShapeError(f"bad shape description ({exc}); expected the keys of Shape.to_dict().") from exc
 
-    def with_options(self, **changes: Any) -> Shape:
-        """A copy with some constructor arguments changed (e.g. ``n_perimeter=64``)."""
-        data = self.to_dict()
-        data.update(changes)
-        return Shape.from_dict(data)
-
     def same_geometry(self, other: Shape, atol: float = 1e-9) -> bool:
         """True when both shapes have the same polygon, perimeter table and cloud (within ``atol`` metres)."""
         return (

@@ -13,7 +13,6 @@ from typer.testing import CliRunner
 
 from pushctl.main import app
 from pushdata import get_shape
-from pushdata.format.migrate import write_v0_file
 from pushdata.format.records import TrajectoryRecord
 from pushdata.format.writer import write_dataset
 
@@ -74,7 +73,7 @@ def test_merge_refuses_other_shapes_and_keeps_files(one_error_line: ErrorLine) -
     assert "6 trajectories" in result.stdout
 
 
-def test_upgrade_old_file(one_error_line: ErrorLine) -> None:
+def test_upgrade_old_file(one_error_line: ErrorLine, write_v0_file) -> None:
     shape = get_shape("U")
     record = TrajectoryRecord(np.array([[0.5, 0, 0], [0.52, 0, 0.1]]), np.array([[3, 0, 0.02]]), "ok", 0, 0)
     old = write_v0_file(Path("old.h5"), shape, [record])

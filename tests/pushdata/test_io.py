@@ -12,7 +12,7 @@ import pytest
 from pushdata import DatasetError, SchemaVersionError, get_shape
 from pushdata.format import schema as S
 from pushdata.format.loader import load, validate_file
-from pushdata.format.migrate import upgrade_file, write_v0_file
+from pushdata.format.migrate import upgrade_file
 from pushdata.format.records import TrajectoryRecord, clouds_world
 from pushdata.format.writer import write_dataset
 
@@ -108,7 +108,7 @@ def test_newer_schema_versions_are_refused(tmp_path: Path) -> None:
             load(path)
 
 
-def test_old_schema_files_name_the_upgrade_command_and_upgrade_exactly(tmp_path: Path) -> None:
+def test_old_schema_files_name_the_upgrade_command_and_upgrade_exactly(tmp_path: Path, write_v0_file) -> None:
     records = [r for r in _records() if r.status == "ok"]
     old = write_v0_file(tmp_path / "old.h5", SHAPE, records)
     with pytest.raises(SchemaVersionError, match="pushctl dataset upgrade"):
