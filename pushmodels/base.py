@@ -123,11 +123,6 @@ class DynamicsModel(nn.Module):
         return int(self.perimeter_points_body.shape[0])
 
     @property
-    def n_inputs(self) -> int:
-        """Width of the paper-layout input row, ``n_p + 8``."""
-        return self.n_points + _N_CONTINUOUS
-
-    @property
     def device(self) -> torch.device:
         """Device of the model's buffers."""
         return self.cloud_body.device
