@@ -20,6 +20,7 @@ from pushdata.errors import DatasetError, PushctlError, SchemaVersionError
 from pushdata.format import schema as S
 from pushdata.format.records import Transitions, iter_transition_batches
 from pushdata.format.validate import validation_problems
+from pushdata.planar import body_to_world, wrap_angle
 from pushdata.shapes.shape import Shape
 
 __all__ = ["Dataset"]
@@ -192,11 +193,7 @@ class Dataset:
     def push_points_world(self) -> np.ndarray:
         """World-frame perimeter point ``p^W`` of every transition's action, ``(n_transitions, 2)`` m."""
         state = self.transitions().state
-        points_body = self.shape.perimeter_points_body[self.actions[:, 0].astype(np.int64)]
-        cos, sin = np.cos(state[:, 2]), np.sin(state[:, 2])
-        x = points_body[:, 0] * cos - points_body[:, 1] * sin + state[:, 0]
-        y = points_body[:, 0] * sin + points_body[:, 1] * cos + state[:, 1]
-        return np.stack([x, y], axis=1)
+        return body_to_world(self.shape.perimeter_points_body[self.actions[:, 0].astype(np.int64)], state)
 
     # ------------------------------------------------------------------ views
     def to_pandas(self, *, clouds: bool = False) -> Any:
@@ -249,7 +246,7 @@ class Dataset:
             "seed": self.seed,
             "command": self.command,
             "mean_displacement_m": float(displacement.mean()) if len(displacement) else 0.0,
-            "mean_rotation_rad": float(np.abs(_wrapped(moved.next_state[:, 2] - moved.state[:, 2])).mean())
+            "mean_rotation_rad": float(np.abs(wrap_angle(moved.next_state[:, 2] - moved.state[:, 2])).mean())
             if len(displacement) else 0.0,
             "file_size_bytes": self.path.stat().st_size,
         }
@@ -257,10 +254,6 @@ class Dataset:
     def __repr__(self) -> str:
         return (f"Dataset({str(self.path)!r}, shape={self.shape.name!r}, trajectories={self.n_trajectories}, "
                 f"transitions={self.n_transitions}, schema={self.schema_version})")
-
-
-def _wrapped(angle: np.ndarray) -> np.ndarray:
-    return np.pi - np.mod(np.pi - angle, 2 * np.pi)
 
 
 def _text(value: Any) -> str:

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["TrajectoryRecord", "Transitions", "clouds_world", "concat_transitions", "iter_transition_batches"]
+__all__ = ["TrajectoryRecord", "Transitions", "concat_transitions", "iter_transition_batches"]
 
 
 @dataclass(frozen=True)
@@ -52,14 +52,6 @@ class Transitions:
 
     def __len__(self) -> int:
         return len(self.state)
-
-
-def clouds_world(cloud_body: np.ndarray, states: np.ndarray) -> np.ndarray:
-    """Move the body cloud ``(N, 2)`` to the world frame for each state ``(M, 3)``; returns ``(M, N, 2)``."""
-    cos, sin = np.cos(states[:, 2]), np.sin(states[:, 2])
-    x = cloud_body[None, :, 0] * cos[:, None] - cloud_body[None, :, 1] * sin[:, None] + states[:, None, 0]
-    y = cloud_body[None, :, 0] * sin[:, None] + cloud_body[None, :, 1] * cos[:, None] + states[:, None, 1]
-    return np.stack([x, y], axis=-1)
 
 
 def iter_transition_batches(ds: Any, batch_size: int, clouds: bool,

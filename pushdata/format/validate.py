@@ -11,7 +11,7 @@ import numpy as np
 from pushdata.errors import DatasetError
 from pushdata.format import schema as S
 from pushdata.format.protocol import DatasetFile
-from pushdata.format.records import clouds_world
+from pushdata.planar import clouds_world
 
 __all__ = ["validation_problems", "CLOUD_TOLERANCE_M"]
 

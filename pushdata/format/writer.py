@@ -20,7 +20,8 @@ import numpy as np
 from pushdata._version import __version__
 from pushdata.errors import DatasetError
 from pushdata.format import schema as S
-from pushdata.format.records import TrajectoryRecord, clouds_world
+from pushdata.format.records import TrajectoryRecord
+from pushdata.planar import clouds_world
 from pushdata.shapes.shape import Shape
 
 __all__ = ["write_dataset", "make_readable"]

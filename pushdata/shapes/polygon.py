@@ -1,11 +1,16 @@
 """Planar polygon geometry: orientation, area, centroid, triangulation and convex decomposition.
 
-All coordinates are 2D, in whatever frame the caller passes (usually the body frame, metres).
+All coordinates are 2D, in whatever frame the caller passes (usually the body frame, metres). Poses, frames
+and angle wrapping are :mod:`pushdata.planar`'s.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+# Poses and frames live in pushdata.planar; this name stays importable from here only until
+# pushcontrol.tasks (being moved into pushdata) imports it from there.
+from pushdata.planar import wrap_angle as wrap_angle  # noqa: F401
 
 __all__ = [
     "signed_area",
@@ -14,28 +19,7 @@ __all__ = [
     "triangulate",
     "convex_decomposition",
     "is_convex",
-    "rotation_matrix",
-    "wrap_angle",
-    "body_to_world",
 ]
-
-
-def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
-    """Wrap angles (radians) to (-pi, pi]."""
-    wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
-    return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
-
-
-def rotation_matrix(theta: float) -> np.ndarray:
-    """2x2 rotation matrix ``R(theta)`` taking body-frame vectors to the world frame."""
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, -s], [s, c]])
-
-
-def body_to_world(points_body: np.ndarray, state: np.ndarray) -> np.ndarray:
-    """Move body-frame points ``(..., 2)`` to the world frame for state ``[x, y, theta]`` (m, m, rad)."""
-    rot = rotation_matrix(float(state[2]))
-    return np.asarray(points_body) @ rot.T + np.asarray(state[:2])
 
 
 def signed_area(vertices: np.ndarray) -> float:

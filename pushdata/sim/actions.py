@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from pushdata.errors import ActionError
-from pushdata.shapes.polygon import rotation_matrix
+from pushdata.planar import body_to_world, rotation_matrix
 from pushdata.shapes.shape import Shape
 from pushdata.sim.config import ActionBounds
 
@@ -112,6 +112,8 @@ def push_path_world(shape: Shape, state: Any, action: Any) -> tuple[np.ndarray, 
     state = np.asarray(state, dtype=float).reshape(-1)
     if state.shape != (3,) or not np.isfinite(state).all():
         raise ActionError(f"state must be three finite numbers [x, y, theta], got {state.tolist()!r}.")
+    # R(theta) @ v, not planar.body_to_world: the shipped datasets were collected with this (BLAS) product,
+    # whose last bits differ from the element-wise kernel's, and the rod path depends on them.
     rot = rotation_matrix(float(state[2]))
     point_body = shape.perimeter_points_body[p]
     direction_body = push_direction_body(shape, p, phi)
@@ -147,8 +149,6 @@ def approach_is_clear(shape: Shape, state: Any, action: Any, standoff: float, to
     """True when the rod at its stand-off point does not overlap the object (exact polygon test)."""
     import shapely
     from shapely.geometry import Polygon
-
-    from pushdata.shapes.polygon import body_to_world
 
     rod_start, _ = rod_line_world(shape, state, action, standoff)
     footprint = Polygon(body_to_world(shape.polygon_body, np.asarray(state, dtype=float)))

@@ -32,6 +32,7 @@ import shapely
 import trimesh
 from shapely.geometry import Polygon
 
+from pushdata.planar import rotate, yaw_from_quaternion
 from pushdata.shapes.polygon import convex_decomposition, orient_clockwise, signed_area, triangulate
 from pushdata.shapes.shape import Shape
 
@@ -256,11 +257,8 @@ class SupportFriction:
         if vx == 0.0 and vy == 0.0 and omega == 0.0:
             return
         position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=c)
-        qx, qy, qz, qw = orientation
-        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        cos, sin = math.cos(yaw), math.sin(yaw)
-        rx = cos * self.points_body[:, 0] - sin * self.points_body[:, 1]
-        ry = sin * self.points_body[:, 0] + cos * self.points_body[:, 1]
+        offsets = rotate(self.points_body, yaw_from_quaternion(orientation, assume_unit=True))  # cells - centre
+        rx, ry = offsets[:, 0], offsets[:, 1]  # world frame
         ux, uy = vx - omega * ry, vy + omega * rx  # sliding velocity of every cell
         speed = np.hypot(ux, uy)
         scale = self._cell_force / np.maximum(speed, 1e-12)

@@ -13,7 +13,7 @@ from shapely.geometry import Point, Polygon
 from pushcontrol import CostWeights, Obstacle, Task, TaskCost, get_task, pose_distance, pose_error
 from pushcontrol.sdf import ShapeSDF, signed_distance
 from pushdata import ConfigError, get_shape
-from pushdata.shapes.polygon import body_to_world
+from pushdata.planar import body_to_world
 
 BOXES = (
     Obstacle(centre=(0.45, 0.0), size=(0.10, 0.06)),

@@ -23,7 +23,7 @@ from pushcontrol.run import (
 )
 from pushdata import get_shape
 from pushdata.errors import ConfigError
-from pushdata.shapes.polygon import body_to_world
+from pushdata.planar import body_to_world
 from pushdata.sim import PushSim
 from pushmodels import load_pretrained
 

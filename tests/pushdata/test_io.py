@@ -13,8 +13,9 @@ from pushdata import DatasetError, SchemaVersionError, get_shape
 from pushdata.format import schema as S
 from pushdata.format.loader import load, validate_file
 from pushdata.format.migrate import upgrade_file
-from pushdata.format.records import TrajectoryRecord, clouds_world
+from pushdata.format.records import TrajectoryRecord
 from pushdata.format.writer import write_dataset
+from pushdata.planar import clouds_world
 
 SHAPE = get_shape("U")
 BOUNDS = {"bounds": {"max_phi": np.pi / 2, "max_push_length": 0.1, "min_push_length": 0.0}}

@@ -15,8 +15,8 @@ import shapely
 from shapely.geometry import Polygon
 
 from pushdata.errors import ActionError, ConfigError, SimulationError
+from pushdata.planar import body_to_world, rotation_matrix
 from pushdata.shapes import Shape, get_shape
-from pushdata.shapes.polygon import body_to_world, rotation_matrix
 from pushdata.sim import FAILURE_REASONS, PushResult, PushSim
 from pushdata.sim.actions import push_path_world
 from pushdata.sim.body import COLLISION_MARGIN

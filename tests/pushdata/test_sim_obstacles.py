@@ -8,8 +8,8 @@ from shapely.geometry import Polygon
 
 from pushdata.errors import ConfigError, SimulationError
 from pushdata.format import schema
+from pushdata.planar import body_to_world
 from pushdata.shapes import Shape, get_shape
-from pushdata.shapes.polygon import body_to_world
 from pushdata.sim import FAILURE_REASONS, PushSim
 
 START = np.array([0.55, 0.0, 0.0])

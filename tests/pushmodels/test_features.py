@@ -9,8 +9,8 @@ import pytest
 import torch
 
 from pushdata.errors import ActionError, ConfigError
+from pushdata.planar import body_to_world
 from pushdata.shapes import get_shape
-from pushdata.shapes.polygon import body_to_world
 from pushmodels.features import (
     check_actions,
     check_states,
@@ -20,7 +20,7 @@ from pushmodels.features import (
     perimeter_points_world,
     point_index,
 )
-from pushmodels.poses import compose, relative_pose
+from pushmodels.planar import compose, relative_pose
 
 
 @pytest.fixture(scope="module")
