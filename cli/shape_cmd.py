@@ -42,7 +42,8 @@ def show_command(
     """Draw a shape with its clockwise-numbered perimeter points and outward normals."""
     options = {"n_perimeter": n_perimeter} if n_perimeter else {}
     resolved = get_shape(shape, **options)
-    path = plot_shape(resolved, out or Path(f"{resolved.name}.png"))
+    path = out or Path(f"{resolved.name}.png")
+    plot_shape(resolved, path)
     typer.echo(f"shape {resolved.name}: {resolved.n_perimeter} perimeter points "
                f"({int(resolved.reachable.sum())} reachable), wrote {path}")
 

@@ -1,24 +1,30 @@
-"""Top-down pictures of closed-loop runs (matplotlib, Agg backend; no screen needed).
+"""Top-down pictures of closed-loop runs (matplotlib, imported on first use; no screen needed).
 
 :func:`plot_runs` draws, in the world frame (cm): the workspace box (dashed), the task's obstacle boxes (grey),
 the goal footprint (green), the start footprint (outlined), and for every run the object's footprint after
 every push (faint, darker towards the end) with the path of its centroid; a run that failed is marked by a
-cross at its last pose.
+cross at its last pose. Like every plot function here it draws on the caller's axes (``ax=``) or a new
+pyplot-free figure, returns the figure and leaves matplotlib's backend alone (see :mod:`pushdata.figures`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from pushcontrol.errors import TaskError
 from pushcontrol.run import RunResult
 from pushcontrol.tasks import WORKSPACE_HIGH, WORKSPACE_LOW, Task
+from pushdata.figures import new_axes, root_figure, save_figure
+from pushdata.planar import body_to_world
 from pushdata.shapes import Shape
-from pushdata.shapes.polygon import body_to_world
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 __all__ = ["plot_runs", "check_plot_path", "PLOT_SUFFIXES"]
 
@@ -51,37 +57,35 @@ def plot_runs(
     results: RunResult | Sequence[RunResult],
     task: Task,
     shape: Shape,
-    out: str | Path,
+    out: str | Path | None = None,
     *,
+    ax: Axes | None = None,
     workspace: tuple[Any, Any] | None = None,
     title: str | None = None,
     dpi: int = 130,
-) -> Path:
-    """Draw the runs of ``task`` from above and save the figure to ``out`` (PNG, PDF or SVG by suffix).
+) -> Figure:
+    """Draw the runs of ``task`` from above; optionally save the figure to ``out`` (PNG, PDF or SVG by suffix).
 
     Args:
         results: one run or several runs of the same task and shape.
         task: the task (start, goal, obstacles).
         shape: the pushed shape (its polygon gives the footprints).
-        out: image file to write (its folder is created).
+        out: also save the figure to this image file (its folder is created); checked before drawing.
+        ax: axes to draw on; default: a new figure (6.4 x 7.2 in), laid out tightly.
         workspace: ``(low, high)`` corners (m) of the workspace box; the default simulator's by default.
         title: figure title (default: task, shape and the success count).
-        dpi: resolution.
+        dpi: resolution of the saved file.
 
     Returns:
-        ``out`` as a :class:`~pathlib.Path`.
+        The figure drawn on (``ax``'s when given).
     """
-    out = check_plot_path(out)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    out = check_plot_path(out) if out is not None else None
     from matplotlib.patches import Polygon as PolygonPatch
     from matplotlib.patches import Rectangle
 
     runs = [results] if isinstance(results, RunResult) else list(results)
     low, high = (np.asarray(w, dtype=float) for w in (workspace or (WORKSPACE_LOW, WORKSPACE_HIGH)))
-    fig, ax = plt.subplots(figsize=(6.4, 7.2))
+    fig, ax = new_axes(ax, (6.4, 7.2))
     ax.add_patch(Rectangle(tuple(low * _CM), *((high - low) * _CM), fill=False, ls="--", lw=1.0, ec="0.4",
                            label="workspace"))
     for i, obstacle in enumerate(task.obstacles):
@@ -117,8 +121,9 @@ def plot_runs(
     ax.set_ylim(low[1] * _CM - margin, high[1] * _CM + margin)
     ax.grid(True, lw=0.3, alpha=0.5)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3, fontsize=7)
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=dpi)
-    plt.close(fig)
-    return out
+    if fig is not None:
+        fig.tight_layout()
+    figure = root_figure(ax)
+    if out is not None:
+        save_figure(figure, out, dpi=dpi)
+    return figure

@@ -8,37 +8,36 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import matplotlib
+import pandas as pd
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
+from pushdata.figures import save_figure
+from pushmodels.plots import plot_loss_curve
+from pushmodels.pretrained import pretrained_path
 
-from pushmodels.pretrained import pretrained_path  # noqa: E402
+
+def plot_zoo_losses(fig: Figure | None = None) -> Figure:
+    """One panel per zoo checkpoint (rows: baseline, deep; columns: U, L, M), losses in mm per point."""
+    fig = fig or Figure(figsize=(13, 7), layout="tight")
+    axes = fig.subplots(2, 3, sharey=True)
+    for row, model in enumerate(("baseline", "deep")):
+        for col, shape in enumerate(("U", "L", "M")):
+            history = pd.read_csv(pretrained_path(f"{model}-{shape}") / "history.csv")
+            ax = axes[row, col]
+            plot_loss_curve(history["train_loss_m"].tolist(), history["val_loss_m"].tolist(), mm=True, ax=ax,
+                            title=f"{model}-{shape}: best validation {history['val_loss_m'].min() * 1e3:.2f} mm")
+            if col != 0:
+                ax.set_ylabel("")
+            if (row, col) != (0, 0):
+                ax.get_legend().remove()
+    return fig
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, default=Path("results/zoo_loss_curves.png"))
     args = parser.parse_args()
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7), sharey=True)
-    for row, model in enumerate(("baseline", "deep")):
-        for col, shape in enumerate(("U", "L", "M")):
-            history = pd.read_csv(pretrained_path(f"{model}-{shape}") / "history.csv")
-            ax = axes[row, col]
-            ax.plot(history["epoch"], history["train_loss_m"] * 1e3, label="training")
-            ax.plot(history["epoch"], history["val_loss_m"] * 1e3, label="validation")
-            ax.set_yscale("log")
-            ax.set_title(f"{model}-{shape}: best validation {history['val_loss_m'].min() * 1e3:.2f} mm")
-            ax.grid(True, which="both", alpha=0.3)
-            ax.set_xlabel("epoch")
-            if col == 0:
-                ax.set_ylabel("loss (mean point distance, mm)")
-    axes[0, 0].legend()
-    fig.tight_layout()
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(args.out, dpi=120)
-    print(f"wrote {args.out}")
+    print(f"wrote {save_figure(plot_zoo_losses(), args.out, dpi=120)}")
 
 
 if __name__ == "__main__":

@@ -43,7 +43,8 @@ def test_a_recorded_obstacle_run_gives_one_frame_per_push_and_a_plot(tmp_path: P
     green = (frame[..., 1].astype(int) - frame[..., 0] > 60) & (frame[..., 1].astype(int) - frame[..., 2] > 60)
     grey = (np.abs(frame.astype(int) - [115, 115, 122]).max(axis=-1) < 25)
     assert green.sum() > 200 and grey.sum() > 50  # the goal footprint and the obstacle box are in the picture
-    png = plot_runs(results, task, shape, tmp_path / "runs.png")
+    png = tmp_path / "runs.png"
+    plot_runs(results, task, shape, png)
     with Image.open(png) as image:
         assert image.format == "PNG" and min(image.size) > 300
 
