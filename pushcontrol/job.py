@@ -90,5 +90,7 @@ def run_job(
             if recorder is not None and render_path is not None:
                 animation, frames = recorder.save(render_path), len(recorder.frames)
         workspace = (sim.config.workspace_low, sim.config.workspace_high)
-    written = plot_runs(results, task, pushed, plot_path, workspace=workspace) if plot_path is not None else None
+    if plot_path is not None:
+        plot_runs(results, task, pushed, plot_path, workspace=workspace)
+    written = plot_path
     return JobResult(results=results, title=title, shape=pushed, animation=animation, frames=frames, plot=written)
