@@ -24,18 +24,26 @@ def merge_datasets(
     seed: int | None = None,
     collect_config: dict[str, Any] | None = None,
     command: str = "",
+    allow_incomplete: bool = False,
 ) -> Path:
     """Join datasets or shards of the same shape, schema and simulator settings into one file.
 
     Trajectories keep their build indices when those are unique (shards of one build, in index order);
-    otherwise they are renumbered ``0..n-1`` in input order (their seeds are kept).
+    otherwise they are renumbered ``0..n-1`` in input order (their seeds are kept). Shard folders are
+    checked against their manifests, SHA-256 included. The same trajectory twice (same build seed and
+    index, hence the same trajectory seed and start) is refused: ``merge A.h5 A.h5`` or a file with the
+    folder it came from would otherwise weigh those pushes double.
+
+    Args:
+        allow_incomplete: accept shard folders without a manifest (interrupted builds).
 
     Raises:
-        DatasetError: an input is missing or invalid, or inputs disagree on shape, schema or simulator.
+        DatasetError: an input is missing or invalid, inputs disagree on shape, schema or simulator, or a
+            trajectory appears twice.
     """
     if not inputs:
         raise DatasetError("nothing to merge: give at least one dataset or shard folder.")
-    datasets = [ds for item in inputs for ds in _open_all(Path(item))]
+    datasets = [ds for item in inputs for ds in _open_all(Path(item), allow_incomplete)]
     first = datasets[0]
     for ds in datasets[1:]:
         if not ds.shape.same_geometry(first.shape) or ds.shape != first.shape:
@@ -49,6 +57,7 @@ def merge_datasets(
                           if ds.sim_config.get(k) != first.sim_config.get(k))
             raise DatasetError(f"cannot merge {str(ds.path)!r}: its simulator settings differ from "
                                f"{str(first.path)!r} in {keys}.")
+    _refuse_duplicates(datasets)
     records = [r for ds in datasets for r in records_of(ds)]
     indices = [r.index for r in records]
     if len(set(indices)) != len(indices):
@@ -63,7 +72,24 @@ def merge_datasets(
     )
 
 
-def _open_all(path: Path) -> list[Dataset]:
+def _open_all(path: Path, allow_incomplete: bool) -> list[Dataset]:
     if path.is_dir() or path.name == MANIFEST_NAME:
-        return list(ShardedDataset(path).shards)
+        return list(ShardedDataset(path, allow_incomplete=allow_incomplete, verify_hashes=True).shards)
     return [Dataset(path)]
+
+
+def _refuse_duplicates(datasets: list[Dataset]) -> None:
+    """Raise when one trajectory (same trajectory seed and start state) is in the inputs twice."""
+    seen: dict[tuple[int, bytes], tuple[Path, int]] = {}
+    for ds in datasets:
+        starts = ds.states[ds.state_offsets[:-1]]
+        for k in range(ds.n_trajectories):
+            key = (int(ds.trajectory_seed[k]), starts[k].tobytes())
+            if key in seen:
+                path, index = seen[key]
+                raise DatasetError(
+                    f"cannot merge: trajectory {int(ds.trajectory_index[k])} of {str(ds.path)!r} is trajectory "
+                    f"{index} of {str(path)!r} again (same seed and start); give each dataset or shard folder "
+                    "once, and not a file together with the folder it was merged from."
+                )
+            seen[key] = (ds.path, int(ds.trajectory_index[k]))

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -42,9 +43,11 @@ class Dataset:
         try:
             with h5py.File(self.path, "r") as f:
                 self._read(f)
-        except PushctlError:
+        except (DatasetError, SchemaVersionError):
             raise
-        except (OSError, KeyError, ValueError, TypeError, AttributeError, json.JSONDecodeError) as exc:
+        except PushctlError as exc:  # a bad shape or config inside the file: say which file
+            raise DatasetError(f"{str(self.path)!r}: {exc}") from exc
+        except (OSError, KeyError, ValueError, TypeError, AttributeError, RecursionError, OverflowError) as exc:
             raise DatasetError(
                 f"{str(self.path)!r} is truncated, corrupt or not a pushdata file ({type(exc).__name__}: {exc}); "
                 "rebuild it with `pushctl dataset build`."
@@ -83,19 +86,19 @@ class Dataset:
         self.package_version = _text(attrs["package_version"])
         self.seed = int(attrs["seed"])
         self.command = _text(attrs.get("command", ""))
-        self.sim_config = json.loads(_text(attrs["sim_config"]))
-        self.collect_config = json.loads(_text(attrs["collect_config"]))
-        self.shape = Shape.from_dict(json.loads(_text(attrs["shape"])))
-        self.stored_shape_tables = {name: f[S.SHAPE_GROUP][name][()] for name in S.SHAPE_DATASETS}
-        traj = f[S.TRAJ_GROUP]
-        self.state_offsets = traj[S.STATE_OFFSETS][()]
-        self.status = np.array([_text(s) for s in traj[S.STATUS][()]], dtype=object)
-        self.trajectory_seed = traj[S.TRAJ_SEED][()]
-        self.trajectory_index = traj[S.TRAJ_INDEX][()]
-        self.states_shape, self.states_dtype = f[S.STATES].shape, f[S.STATES].dtype
-        self.actions_shape, self.actions_dtype = f[S.ACTIONS].shape, f[S.ACTIONS].dtype
-        self.cloud_shape = f[S.CLOUDS].shape
-        self.cloud_dtype = f[S.CLOUDS].dtype
+        self.sim_config = _json_object(attrs["sim_config"], "sim_config", self.path)
+        self.collect_config = _json_object(attrs["collect_config"], "collect_config", self.path)
+        self.shape = Shape.from_dict(_json_object(attrs["shape"], "shape", self.path))
+        self.stored_shape_tables = {name: _bounded(f, f"{S.SHAPE_GROUP}/{name}")[()] for name in S.SHAPE_DATASETS}
+        self.state_offsets = _bounded(f, f"{S.TRAJ_GROUP}/{S.STATE_OFFSETS}")[()]
+        self.status = np.array([_text(s) for s in _bounded(f, f"{S.TRAJ_GROUP}/{S.STATUS}")[()]], dtype=object)
+        self.trajectory_seed = _bounded(f, f"{S.TRAJ_GROUP}/{S.TRAJ_SEED}")[()]
+        self.trajectory_index = _bounded(f, f"{S.TRAJ_GROUP}/{S.TRAJ_INDEX}")[()]
+        states, actions, clouds = (_bounded(f, name) for name in (S.STATES, S.ACTIONS, S.CLOUDS))
+        self.states_shape, self.states_dtype = states.shape, states.dtype
+        self.actions_shape, self.actions_dtype = actions.shape, actions.dtype
+        self.cloud_shape = clouds.shape
+        self.cloud_dtype = clouds.dtype
         self.declared_counts = (int(attrs["n_trajectories"]), int(attrs["n_transitions"]))
 
     # ------------------------------------------------------------------ arrays, read on first use
@@ -112,7 +115,7 @@ class Dataset:
     def _read_array(self, name: str) -> np.ndarray:
         try:
             with h5py.File(self.path, "r") as f:
-                return f[name][()]
+                return _bounded(f, name)[()]
         except (OSError, KeyError, ValueError, TypeError, AttributeError) as exc:
             raise DatasetError(f"{str(self.path)!r}: cannot read /{name} ({exc}); the file is damaged, rebuild it "
                                "with `pushctl dataset build`.") from exc
@@ -254,6 +257,47 @@ class Dataset:
     def __repr__(self) -> str:
         return (f"Dataset({str(self.path)!r}, shape={self.shape.name!r}, trajectories={self.n_trajectories}, "
                 f"transitions={self.n_transitions}, schema={self.schema_version})")
+
+
+MAX_EXPANSION = 1024
+"""Largest ratio of an array's size in memory to the bytes the file stores for it (gzip shrinks the
+densest real data by far less); beyond it the array is refused before it is read."""
+_SMALL_ARRAY_BYTES = 1 << 20
+
+
+def _bounded(f: h5py.File, name: str) -> h5py.Dataset:
+    """The HDF5 dataset ``name``, refused when its declared size cannot be backed by the bytes stored.
+
+    A forged or damaged header can declare a huge array in a tiny (sparse) file; reading it would allocate
+    the declared size. Arrays up to 1 MiB are always accepted.
+    """
+    obj = f[name]
+    if not isinstance(obj, h5py.Dataset):
+        raise DatasetError(f"{str(f.filename)!r}: /{name} is a {type(obj).__name__}, not an array.")
+    nbytes = math.prod(obj.shape or (1,)) * obj.dtype.itemsize
+    stored = obj.id.get_storage_size()
+    if nbytes > _SMALL_ARRAY_BYTES and nbytes > MAX_EXPANSION * stored:
+        raise DatasetError(
+            f"{str(f.filename)!r}: /{name} declares shape {tuple(obj.shape)} ({nbytes / 1e9:.3g} GB) but the file "
+            f"stores only {stored} bytes for it (limit: {MAX_EXPANSION}x); the file is damaged or forged, "
+            "nothing was read. Rebuild it with `pushctl dataset build`."
+        )
+    return obj
+
+
+def _json_object(value: Any, name: str, path: Path) -> dict[str, Any]:
+    """A root attribute holding a JSON object (dict); anything else raises :class:`DatasetError`."""
+    where = f"{str(path)!r}: the {name!r} attribute"
+    try:
+        data = json.loads(_text(value))
+    except RecursionError as exc:
+        raise DatasetError(f"{where} is nested too deeply to be JSON written by pushctl.") from exc
+    except ValueError as exc:
+        raise DatasetError(f"{where} is not valid JSON ({exc}).") from exc
+    if not isinstance(data, dict):
+        raise DatasetError(f"{where} must be a JSON object, got {type(data).__name__} ({_text(value)[:40]!r}); "
+                           "the file was edited or damaged.")
+    return data
 
 
 def _text(value: Any) -> str:

@@ -3,33 +3,38 @@
 A build of ``n`` trajectories is cut into shards of consecutive trajectories; shard ``k`` is the file
 ``<shape>-seed<seed>-shard<k:05d>.h5`` (names follow from the seed and the chunk only). A
 ``manifest.json`` is written when all shards are present. :class:`ShardedDataset` opens such a folder
-lazily as one dataset (the same :class:`~pushdata.format.protocol.DatasetLike` protocol as one file).
+lazily as one dataset (the same :class:`~pushdata.format.protocol.DatasetLike` protocol as one file), after
+checking it against the manifest (:mod:`pushdata.format.manifest`: names, sizes, counts and indices always,
+SHA-256 digests on request and in :meth:`ShardedDataset.validation_problems`). A folder without a manifest
+is an interrupted build and is refused unless ``allow_incomplete=True``.
 """
 
 from __future__ import annotations
 
 import hashlib
-import json
-import os
-import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from pushdata.errors import DatasetError
-from pushdata.format import schema as S
+from pushdata.format.manifest import (
+    MANIFEST_FORMAT,
+    MANIFEST_NAME,
+    content_problems,
+    incomplete_message,
+    index_problems,
+    listing_problems,
+    read_manifest,
+    write_manifest,
+)
 from pushdata.format.reader import Dataset
 from pushdata.format.records import TrajectoryRecord, Transitions, concat_transitions, iter_transition_batches
 from pushdata.format.validate import validation_problems
-from pushdata.format.writer import make_readable
 from pushdata.shapes.shape import Shape
 
 __all__ = ["MANIFEST_NAME", "MANIFEST_FORMAT", "shard_name", "records_of", "write_manifest", "ShardedDataset"]
-
-MANIFEST_NAME = "manifest.json"
-MANIFEST_FORMAT = "pushdata-manifest"
 
 
 def shard_name(shape_name: str, seed: int, shard: int) -> str:
@@ -46,63 +51,45 @@ def records_of(ds: Dataset) -> list[TrajectoryRecord]:
     ]
 
 
-def write_manifest(folder: Path, shape: Shape, config: Any, sim_config: Any, paths: Sequence[Path]) -> Path:
-    """Write ``manifest.json`` (atomically) listing ``paths`` with their sizes and SHA-256 digests."""
-    shards: list[dict[str, Any]] = []
-    for path in paths:
-        ds = Dataset(path, validate=False)
-        shards.append({"file": path.name, "trajectories": ds.n_trajectories, "transitions": ds.n_transitions,
-                       "first_index": int(ds.trajectory_index[0]), "sha256": ds.sha256})
-    manifest = {
-        "format": MANIFEST_FORMAT, "schema_version": S.SCHEMA_VERSION, "shape_name": shape.name,
-        "seed": config.seed, "collect_config": config.to_dict(), "sim_config": sim_config.to_dict(),
-        "n_trajectories": sum(s["trajectories"] for s in shards),
-        "n_transitions": sum(s["transitions"] for s in shards), "shards": shards,
-    }
-    target = folder / MANIFEST_NAME
-    fd, tmp = tempfile.mkstemp(prefix=".manifest.", dir=folder)
-    with os.fdopen(fd, "w") as handle:
-        json.dump(manifest, handle, indent=2)
-    make_readable(tmp)
-    os.replace(tmp, target)
-    return target
-
-
 class ShardedDataset:
     """Many shard files opened as one dataset, lazily: opening reads metadata only.
 
     Args:
         path: a folder of shards, or its ``manifest.json``.
         validate: validate every shard fully on opening (reads all data once).
+        allow_incomplete: open a folder without a manifest (an interrupted build) as what it holds.
+        verify_hashes: compare every shard's SHA-256 with the manifest on opening (reads every byte).
+
+    Raises:
+        DatasetError: the folder does not match its manifest, holds duplicated trajectories, or is an
+            incomplete build (the message names the command that completes it).
 
     The reading interface matches :class:`~pushdata.format.reader.Dataset` where it makes sense: ``shape``,
     ``schema_version``, ``sim_config``, ``seed``, ``n_trajectories``, ``n_transitions``, ``sha256``,
     ``transitions()``, ``to_pandas()``, plus :meth:`iter_batches` to stream without loading everything.
     """
 
-    def __init__(self, path: str | Path, *, validate: bool = False) -> None:
+    def __init__(self, path: str | Path, *, validate: bool = False, allow_incomplete: bool = False,
+                 verify_hashes: bool = False) -> None:
         path = Path(path)
         folder = path.parent if path.name == MANIFEST_NAME else path
         if not folder.is_dir():
             raise DatasetError(f"{str(path)!r} is not a folder of shards.")
-        manifest_path = folder / MANIFEST_NAME
-        self.manifest: dict[str, Any] | None = None
-        if manifest_path.exists():
-            try:
-                self.manifest = json.loads(manifest_path.read_text())
-                names = [entry["file"] for entry in self.manifest["shards"]]
-            except (OSError, ValueError, KeyError, TypeError) as exc:
-                raise DatasetError(f"{str(manifest_path)!r} is not a valid manifest ({exc}).") from exc
-            missing = [n for n in names if not (folder / n).exists()]
-            if missing:
-                raise DatasetError(f"{str(folder)!r}: the manifest lists missing shards {missing[:3]}; "
-                                   "rerun the build command to collect them.")
+        self.manifest: dict[str, Any] | None = read_manifest(folder)
+        if self.manifest is not None:
+            _refuse(folder, listing_problems(folder, self.manifest))  # before any shard is opened
+            names = [entry["file"] for entry in self.manifest["shards"]]
         else:
             names = sorted(p.name for p in folder.glob("*.h5") if not p.name.startswith("."))
         if not names:
-            raise DatasetError(f"{str(folder)!r} holds no shard files (*.h5).")
+            raise DatasetError(f"{str(folder)!r} holds no shard files (*.h5) and no {MANIFEST_NAME}.")
         self.path = folder
         self.shards = [Dataset(folder / name, validate=validate) for name in names]
+        if self.manifest is None and not allow_incomplete:
+            raise DatasetError(incomplete_message(folder, self.shards))
+        self.complete = self.manifest is not None
+        _refuse(folder, content_problems(self.manifest, self.shards, hashes=verify_hashes)
+                if self.manifest is not None else index_problems(self.shards))
         first = self.shards[0]
         for ds in self.shards[1:]:
             if ds.shape != first.shape or ds.schema_version != first.schema_version:
@@ -158,8 +145,12 @@ class ShardedDataset:
         return pd.concat([ds.to_pandas(clouds=clouds) for ds in self.shards], ignore_index=True)
 
     def validation_problems(self) -> list[str]:
-        """Problems of every shard, each prefixed by its file name."""
-        return [f"{ds.path.name}: {p}" for ds in self.shards for p in validation_problems(ds)]
+        """Problems of the folder (manifest, SHA-256 of every shard) and of every shard, by file name."""
+        if self.manifest is None:
+            folder = [incomplete_message(self.path, self.shards)]
+        else:
+            folder = content_problems(self.manifest, self.shards, hashes=True)
+        return folder + [f"{ds.path.name}: {p}" for ds in self.shards for p in validation_problems(ds)]
 
     def summary(self) -> dict[str, Any]:
         """A readable summary (what ``pushctl dataset info`` prints for a folder of shards)."""
@@ -178,3 +169,10 @@ class ShardedDataset:
     def __repr__(self) -> str:
         return (f"ShardedDataset({str(self.path)!r}, shape={self.shape.name!r}, shards={len(self.shards)}, "
                 f"trajectories={self.n_trajectories}, transitions={self.n_transitions})")
+
+
+def _refuse(folder: Path, problems: list[str]) -> None:
+    if problems:
+        more = f" (and {len(problems) - 1} more problems)" if len(problems) > 1 else ""
+        raise DatasetError(f"{str(folder)!r} does not match its {MANIFEST_NAME}: {problems[0]}{more}. Nothing was "
+                           "read from it; run `pushctl dataset validate` on it, or rebuild it.")

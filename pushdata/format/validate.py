@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from pushdata.errors import DatasetError
+from pushdata.errors import DatasetError, PushctlError
 from pushdata.format import schema as S
 from pushdata.format.protocol import DatasetFile
 from pushdata.planar import clouds_world
+from pushdata.shapes.shape import builtin_mismatch
+from pushdata.sim.config import ActionBounds, SimConfig
 
 __all__ = ["validation_problems", "CLOUD_TOLERANCE_M"]
 
@@ -25,6 +27,7 @@ def validation_problems(ds: DatasetFile) -> list[str]:
     problems += _structure_problems(ds)
     if problems:  # indices are meaningless when the structure is broken
         return problems
+    problems += _metadata_problems(ds)
     problems += _shape_problems(ds)
     problems += _value_problems(ds)
     if not problems:
@@ -67,6 +70,29 @@ def _structure_problems(ds: DatasetFile) -> list[str]:
     return out
 
 
+def _metadata_problems(ds: DatasetFile) -> list[str]:
+    out = []
+    stored_name = getattr(ds, "attrs", {}).get("shape_name", ds.shape.name)
+    if stored_name != ds.shape.name:
+        out.append(f"the shape_name attribute {stored_name!r} differs from the shape's name {ds.shape.name!r}")
+    reserved = builtin_mismatch(ds.shape)
+    if reserved:
+        out.append(reserved)
+    try:
+        SimConfig.from_dict(ds.sim_config)
+    except PushctlError as exc:
+        out.append(f"the sim_config attribute is not a simulator configuration ({exc})")
+    return out
+
+
+def _bounds(ds: DatasetFile) -> ActionBounds:
+    """The action bounds the file's simulator used (the defaults when its sim_config is unreadable)."""
+    try:
+        return SimConfig.from_dict(ds.sim_config).bounds
+    except PushctlError:
+        return ActionBounds()
+
+
 def _shape_problems(ds: DatasetFile) -> list[str]:
     out = []
     rebuilt = {
@@ -106,10 +132,8 @@ def _value_problems(ds: DatasetFile) -> list[str]:
         out.append(f"/actions p must lie in [0, {n_p - 1}], found {p.min():.0f}..{p.max():.0f}")
     elif not ds.shape.reachable[p.astype(np.int64)].all():
         out.append("/actions use perimeter points marked unreachable")
-    bounds = ds.sim_config.get("bounds", {})
-    max_phi = float(bounds.get("max_phi", np.pi / 2))
-    max_l = float(bounds.get("max_push_length", 0.1))
-    min_l = float(bounds.get("min_push_length", 0.0))
+    bounds = _bounds(ds)
+    max_phi, max_l, min_l = bounds.max_phi, bounds.max_push_length, bounds.min_push_length
     if (np.abs(phi) > max_phi + 1e-9).any():
         out.append(f"/actions phi must lie within +-{max_phi:.4f} rad, found up to {np.abs(phi).max():.4f}")
     if ((length < min_l - 1e-9) | (length > max_l + 1e-9)).any():
