@@ -9,7 +9,7 @@ pyplot-free figure, returns the figure and leaves matplotlib's backend alone (se
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -80,39 +80,63 @@ def plot_runs(
         The figure drawn on (``ax``'s when given).
     """
     out = check_plot_path(out) if out is not None else None
-    from matplotlib.patches import Polygon as PolygonPatch
-    from matplotlib.patches import Rectangle
-
     runs = [results] if isinstance(results, RunResult) else list(results)
     low, high = (np.asarray(w, dtype=float) for w in (workspace or (WORKSPACE_LOW, WORKSPACE_HIGH)))
     fig, ax = new_axes(ax, (6.4, 7.2))
+
+    def footprint(state: Any) -> np.ndarray:
+        return body_to_world(shape.polygon_body, np.asarray(state, dtype=float)) * _CM
+
+    _draw_task(ax, task, footprint, low, high)
+    for k, run in enumerate(runs):
+        label = f"run {k + 1}" if len(runs) > 1 else None
+        _draw_run(ax, run, footprint, _RUN_COLOURS[k % len(_RUN_COLOURS)], label)
+    successes = sum(r.success for r in runs)
+    _frame(ax, title or f"task {task.name!r}, shape {shape.name}: {successes}/{len(runs)} reached the goal", low, high)
+    if fig is not None:
+        fig.tight_layout()
+    figure = root_figure(ax)
+    if out is not None:
+        save_figure(figure, out, dpi=dpi)
+    return figure
+
+
+def _draw_task(ax: Axes, task: Task, footprint: Callable[[Any], np.ndarray], low: np.ndarray, high: np.ndarray) -> None:
+    """The workspace box (dashed), the obstacles (grey), the goal footprint (green) and the start (dotted)."""
+    from matplotlib.patches import Polygon as PolygonPatch
+    from matplotlib.patches import Rectangle
+
     ax.add_patch(Rectangle(tuple(low * _CM), *((high - low) * _CM), fill=False, ls="--", lw=1.0, ec="0.4",
                            label="workspace"))
     for i, obstacle in enumerate(task.obstacles):
         ax.add_patch(PolygonPatch(obstacle.corners() * _CM, closed=True, fc="0.55", ec="0.25",
                                   label="obstacle" if i == 0 else None))
-
-    def footprint(state: np.ndarray) -> np.ndarray:
-        return body_to_world(shape.polygon_body, np.asarray(state, dtype=float)) * _CM
-
     ax.add_patch(PolygonPatch(footprint(np.array(task.goal)), closed=True, fc="#58d68d", ec="#1e8449", alpha=0.6,
                               label="goal"))
     ax.add_patch(PolygonPatch(footprint(np.array(task.start)), closed=True, fill=False, ec="k", lw=1.2, ls=":",
                               label="start"))
-    for k, run in enumerate(runs):
-        colour = _RUN_COLOURS[k % len(_RUN_COLOURS)]
-        n = len(run.states)
-        for j, state in enumerate(run.states[1:], start=1):
-            ax.add_patch(PolygonPatch(footprint(state), closed=True, fill=False, ec=colour, lw=0.8,
-                                      alpha=0.25 + 0.6 * j / max(n - 1, 1)))
-        path = run.states[:, :2] * _CM
-        outcome = f"{run.steps} steps" if run.success else run.reason
-        ax.plot(path[:, 0], path[:, 1], "-o", color=colour, ms=2.5, lw=1.2,
-                label=f"run {k + 1}: {outcome}" if len(runs) > 1 else f"path ({outcome})")
-        if not run.success:
-            ax.plot(*path[-1], "x", color=colour, ms=9, mew=2)
-    successes = sum(r.success for r in runs)
-    ax.set_title(title or f"task {task.name!r}, shape {shape.name}: {successes}/{len(runs)} reached the goal")
+
+
+def _draw_run(ax: Axes, run: RunResult, footprint: Callable[[Any], np.ndarray], colour: str,
+              label: str | None) -> None:
+    """One run: its footprints after each push (darker towards the end), its centroid path, a cross if it failed."""
+    from matplotlib.patches import Polygon as PolygonPatch
+
+    n = len(run.states)
+    for j, state in enumerate(run.states[1:], start=1):
+        ax.add_patch(PolygonPatch(footprint(state), closed=True, fill=False, ec=colour, lw=0.8,
+                                  alpha=0.25 + 0.6 * j / max(n - 1, 1)))
+    path = run.states[:, :2] * _CM
+    outcome = f"{run.steps} steps" if run.success else run.reason
+    ax.plot(path[:, 0], path[:, 1], "-o", color=colour, ms=2.5, lw=1.2,
+            label=f"{label}: {outcome}" if label is not None else f"path ({outcome})")
+    if not run.success:
+        ax.plot(*path[-1], "x", color=colour, ms=9, mew=2)
+
+
+def _frame(ax: Axes, title: str, low: np.ndarray, high: np.ndarray) -> None:
+    """Title, labels in cm, equal aspect, the workspace plus a 3 cm margin, grid and legend below."""
+    ax.set_title(title)
     ax.set_xlabel("x world [cm]")
     ax.set_ylabel("y world [cm]")
     ax.set_aspect("equal")
@@ -121,9 +145,3 @@ def plot_runs(
     ax.set_ylim(low[1] * _CM - margin, high[1] * _CM + margin)
     ax.grid(True, lw=0.3, alpha=0.5)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3, fontsize=7)
-    if fig is not None:
-        fig.tight_layout()
-    figure = root_figure(ax)
-    if out is not None:
-        save_figure(figure, out, dpi=dpi)
-    return figure
