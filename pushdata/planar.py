@@ -218,7 +218,8 @@ def mean_point_distance(cloud_body: Any, pose_a: Any, pose_b: Any) -> Any:
     the same rigid motion (so poses may be given in any common frame).
 
     Args:
-        cloud_body: ``(N, 2)`` body-frame points (m), e.g. ``Shape.cloud_body``.
+        cloud_body: ``(N, 2)`` body-frame points (m), e.g. ``Shape.cloud_body``, or one cloud per pose
+            ``(..., N, 2)`` (leading dimensions broadcast with the poses').
         pose_a: ``(..., 3)`` poses ``[x, y, theta]`` (m, m, rad).
         pose_b: ``(..., 3)`` poses in the same frame, broadcastable against ``pose_a`` (e.g. one goal ``(3,)``).
 
@@ -230,7 +231,7 @@ def mean_point_distance(cloud_body: Any, pose_a: Any, pose_b: Any) -> Any:
     d_sin = (np.sin(a[..., 2]) - np.sin(b[..., 2]))[..., None]
     d_x = (a[..., 0] - b[..., 0])[..., None]
     d_y = (a[..., 1] - b[..., 1])[..., None]
-    px, py = points[:, 0], points[:, 1]
+    px, py = points[..., 0], points[..., 1]
     diff_x = d_cos * px - d_sin * py + d_x
     diff_y = d_sin * px + d_cos * py + d_y
     distance = np.hypot(diff_x, diff_y).mean(axis=-1)

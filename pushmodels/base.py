@@ -37,7 +37,7 @@ from torch import nn
 from pushdata.errors import ConfigError
 from pushdata.shapes import Shape
 from pushmodels.features import CONTINUOUS_NAMES, check_actions, check_states, continuous_features
-from pushmodels.poses import compose, relative_pose
+from pushmodels.planar import compose, relative_pose
 
 __all__ = ["DynamicsModel", "PaperInputLayer"]
 

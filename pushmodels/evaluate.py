@@ -22,10 +22,11 @@ import torch
 from pushdata.errors import DatasetError
 from pushdata.format.loader import load as load_dataset
 from pushdata.format.protocol import DatasetLike
+from pushdata.planar import wrap_angle
 from pushmodels.checkpoint import Checkpoint, load_checkpoint, shapes_match
 from pushmodels.data import TransitionArrays, read_transitions
 from pushmodels.errors import CheckpointError
-from pushmodels.loss import point_errors
+from pushmodels.planar import mean_point_distance
 from pushmodels.plots import comparison_png
 
 __all__ = ["EvalReport", "Comparison", "Rollout", "evaluate", "compare", "pose_errors", "rollouts"]
@@ -89,9 +90,9 @@ class Comparison:
 def pose_errors(pred: np.ndarray, true: np.ndarray, cloud_body: np.ndarray) -> dict[str, np.ndarray]:
     """Per-row point error (mm), position error (mm) and rotation error (deg) of poses ``(N, 3)``."""
     pred_t, true_t = torch.from_numpy(np.asarray(pred, np.float64)), torch.from_numpy(np.asarray(true, np.float64))
-    points = point_errors(pred_t, true_t, torch.tensor(np.asarray(cloud_body), dtype=torch.float64)).numpy()
+    points = mean_point_distance(torch.tensor(np.asarray(cloud_body), dtype=torch.float64), pred_t, true_t).numpy()
     position = np.linalg.norm(pred[:, :2] - true[:, :2], axis=1)
-    rotation = np.abs(np.pi - np.mod(np.pi - (pred[:, 2] - true[:, 2]), 2 * np.pi))
+    rotation = np.abs(wrap_angle(pred[:, 2] - true[:, 2]))
     return {"point_error_mm": points * 1e3, "position_error_mm": position * 1e3,
             "rotation_error_deg": np.degrees(rotation)}
 

@@ -15,12 +15,11 @@ same number as the paper's dense layer at a fraction of the cost.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import torch
 
 from pushdata.errors import ActionError, ConfigError, PushctlError
+from pushmodels.planar import body_to_world
 
 __all__ = [
     "CONTINUOUS_NAMES",
@@ -30,7 +29,6 @@ __all__ = [
     "perimeter_points_world",
     "continuous_features",
     "paper_input",
-    "wrap_angle",
     "check_actions",
     "check_states",
 ]
@@ -44,11 +42,6 @@ ONEHOT_OFFSET = 6
 def input_names(n_points: int) -> list[str]:
     """Names of the ``n_points + 8`` columns of the paper-layout input row."""
     return [*CONTINUOUS_NAMES[:ONEHOT_OFFSET], *(f"b_{i}" for i in range(n_points)), *CONTINUOUS_NAMES[ONEHOT_OFFSET:]]
-
-
-def wrap_angle(angle: torch.Tensor) -> torch.Tensor:
-    """Wrap angles (rad) to ``(-pi, pi]``, like :func:`pushdata.shapes.polygon.wrap_angle`."""
-    return math.pi - torch.remainder(math.pi - angle, 2.0 * math.pi)
 
 
 def point_index(action: torch.Tensor, n_points: int) -> torch.Tensor:
@@ -70,14 +63,7 @@ def perimeter_points_world(state: torch.Tensor, p: torch.Tensor, points_body: to
         p: ``(B,)`` long perimeter indices.
         points_body: ``(n_p, 2)`` body-frame perimeter table (m).
     """
-    cos, sin = torch.cos(state[:, 2]), torch.sin(state[:, 2])
-    return torch.stack(_to_world(state, cos, sin, points_body.index_select(0, p)), dim=1)
-
-
-def _to_world(
-    state: torch.Tensor, cos: torch.Tensor, sin: torch.Tensor, local: torch.Tensor
-) -> tuple[torch.Tensor, torch.Tensor]:
-    return cos * local[:, 0] - sin * local[:, 1] + state[:, 0], sin * local[:, 0] + cos * local[:, 1] + state[:, 1]
+    return body_to_world(points_body.index_select(0, p), state)
 
 
 def continuous_features(
@@ -97,9 +83,9 @@ def continuous_features(
     n_points = points_body.shape[0]
     p = point_index(action, n_points) if p is None else torch.remainder(p.long(), n_points)
     cos, sin = torch.cos(state[:, 2]), torch.sin(state[:, 2])
-    push_x, push_y = _to_world(state, cos, sin, points_body.index_select(0, p))
+    push = body_to_world(points_body.index_select(0, p), state)
     features = torch.stack(
-        [state[:, 0], state[:, 1], cos, sin, action[:, 2], action[:, 1], push_x, push_y], dim=1
+        [state[:, 0], state[:, 1], cos, sin, action[:, 2], action[:, 1], push[:, 0], push[:, 1]], dim=1
     )
     return features, p
 

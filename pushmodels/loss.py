@@ -6,11 +6,14 @@ For two poses ``a = [x_a, y_a, theta_a]`` and ``b`` of the same body, the error 
 size of the cloud. It is zero for identical poses, depends on ``theta`` only through ``cos``/``sin`` (hence
 invariant to ``theta`` vs ``theta + 2 pi``), and is invariant to moving both poses by the same rigid motion:
 that is why the trainer may compare poses in the body frame of ``x_t`` instead of the world frame.
+The distance itself is :func:`pushmodels.planar.mean_point_distance`.
 """
 
 from __future__ import annotations
 
 import torch
+
+from pushmodels.planar import mean_point_distance
 
 __all__ = ["point_errors", "pose_loss"]
 
@@ -24,18 +27,10 @@ def point_errors(pose_a: torch.Tensor, pose_b: torch.Tensor, points_body: torch.
         points_body: ``(N, 2)`` body-frame points (the shape's cloud), m.
 
     Returns:
-        ``(B,)`` mean over the ``N`` points of ``|R_a p_i + t_a - (R_b p_i + t_b)|``, m.
+        ``(B,)`` mean over the ``N`` points of ``|R_a p_i + t_a - (R_b p_i + t_b)|``, m
+        (:func:`~pushmodels.planar.mean_point_distance`; its gradient is 0, not NaN, at distance 0).
     """
-    d_cos = torch.cos(pose_a[:, 2]) - torch.cos(pose_b[:, 2])
-    d_sin = torch.sin(pose_a[:, 2]) - torch.sin(pose_b[:, 2])
-    d_x = (pose_a[:, 0] - pose_b[:, 0])[:, None]
-    d_y = (pose_a[:, 1] - pose_b[:, 1])[:, None]
-    px, py = points_body[None, :, 0], points_body[None, :, 1]
-    diff_x = d_cos[:, None] * px - d_sin[:, None] * py + d_x
-    diff_y = d_sin[:, None] * px + d_cos[:, None] * py + d_y
-    # vector_norm's backward is 0 (not NaN) where the distance is exactly 0.
-    distance = torch.linalg.vector_norm(torch.stack([diff_x, diff_y], dim=-1), dim=-1)
-    return distance.mean(dim=1)
+    return mean_point_distance(points_body, pose_a, pose_b)
 
 
 def pose_loss(pose_pred: torch.Tensor, pose_true: torch.Tensor, points_body: torch.Tensor) -> torch.Tensor:

@@ -114,7 +114,7 @@ def mean_point_distance(cloud_body: torch.Tensor, pose_a: torch.Tensor, pose_b: 
     points; zero for identical poses, invariant to ``theta + 2 pi`` and to moving both poses rigidly.
 
     Args:
-        cloud_body: ``(N, 2)`` body-frame points (m).
+        cloud_body: ``(N, 2)`` body-frame points (m), or one cloud per pose ``(..., N, 2)``.
         pose_a: ``(..., 3)`` poses ``[x, y, theta]`` (m, m, rad).
         pose_b: ``(..., 3)`` poses in the same frame, broadcastable against ``pose_a``.
 
@@ -125,7 +125,7 @@ def mean_point_distance(cloud_body: torch.Tensor, pose_a: torch.Tensor, pose_b: 
     d_sin = (torch.sin(pose_a[..., 2]) - torch.sin(pose_b[..., 2]))[..., None]
     d_x = (pose_a[..., 0] - pose_b[..., 0])[..., None]
     d_y = (pose_a[..., 1] - pose_b[..., 1])[..., None]
-    px, py = cloud_body[:, 0], cloud_body[:, 1]
+    px, py = cloud_body[..., 0], cloud_body[..., 1]
     diff_x = d_cos * px - d_sin * py + d_x
     diff_y = d_sin * px + d_cos * py + d_y
     # vector_norm's backward is 0 (not NaN) where the distance is exactly 0.

@@ -39,8 +39,8 @@ from pushmodels.config import TrainConfig
 from pushmodels.data import TransitionArrays, dataset_info, read_transitions, split_by_trajectory
 from pushmodels.devices import resolve_device
 from pushmodels.loss import point_errors
+from pushmodels.planar import relative_pose
 from pushmodels.plots import loss_curve_png
-from pushmodels.poses import relative_pose
 
 __all__ = ["EpochStats", "TrainResult", "fit", "train", "seeded"]
 

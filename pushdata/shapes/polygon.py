@@ -8,10 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 
-# Poses and frames live in pushdata.planar; this name stays importable from here only until
-# pushcontrol.tasks (being moved into pushdata) imports it from there.
-from pushdata.planar import wrap_angle as wrap_angle  # noqa: F401
-
 __all__ = [
     "signed_area",
     "polygon_centroid",

@@ -10,7 +10,7 @@ import torch
 
 from pushdata.shapes import get_shape
 from pushmodels.loss import point_errors, pose_loss
-from pushmodels.poses import relative_pose
+from pushmodels.planar import relative_pose
 
 
 @pytest.fixture(scope="module")

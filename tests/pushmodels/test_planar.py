@@ -178,3 +178,12 @@ def test_mean_point_distance_gradient_is_finite_at_zero() -> None:
     pose = torch.tensor([[0.1, 0.2, 0.3]], dtype=torch.float64, requires_grad=True)
     tpl.mean_point_distance(T(CLOUD), pose, pose.detach()).sum().backward()
     assert pose.grad is not None and torch.isfinite(pose.grad).all()
+
+
+def test_mean_point_distance_takes_one_cloud_per_pose() -> None:
+    clouds = RNG.uniform(-0.1, 0.1, (8, 40, 2))
+    per_row = npl.mean_point_distance(clouds, POSES[:8], OTHER[:8])
+    np.testing.assert_array_equal(per_row, [npl.mean_point_distance(c, a, b)
+                                            for c, a, b in zip(clouds, POSES[:8], OTHER[:8])])
+    twin = tpl.mean_point_distance(T(clouds), T(POSES[:8]), T(OTHER[:8]))
+    np.testing.assert_allclose(twin.numpy(), per_row, rtol=0.0, atol=1e-12)
