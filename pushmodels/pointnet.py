@@ -1,0 +1,282 @@
+"""The shape-general dynamics model ``pointnet``: it reads the shape, so one set of weights pushes any shape.
+
+The paper's networks take a one-hot push index, so each new shape needs its own data and model; their
+future work is a network that reads the shape. ``pointnet`` does, and is SE(2)-invariant like ``geo``:
+
+- **Shape embedding.** A PointNet/DeepSets encoder (a shared per-point MLP, then max- and mean-pooling,
+  permutation invariant) over :data:`N_OUTLINE` outline samples of the shape, evenly spaced by arc length,
+  each ``[x, y, n_x, n_y]`` in the body frame (m; outward unit normal), plus two global scalars of the
+  footprint (area and radius of gyration about the centroid, which set the friction's resistance to
+  turning). It is computed once per shape and cached (:meth:`PointNetDynamics.embedding`), not per push.
+- **Push inputs** (body frame, as in :mod:`pushmodels.geo`): the contact point ``c`` and outward normal
+  ``n``, the outline around the contact at fixed arc-length offsets :data:`ARC_OFFSETS_M` (so the features
+  mean the same on every shape, whatever its perimeter table), the push direction ``d = -R(phi) n``, ``l``,
+  the moment arm ``c x d`` and ``c . d``, ``cos phi``, ``sin phi`` and products with ``l``.
+- **Output**: the body-frame displacement ``delta = [dx_body, dy_body, dtheta]`` composed onto ``x_t``.
+
+A model object is bound to one shape (its perimeter table and cloud are buffers, as for every
+:class:`~pushmodels.base.DynamicsModel`, so MPPI, evaluation and checkpoints treat it like any other);
+:meth:`PointNetDynamics.for_shape` returns the same weights bound to another shape. :attr:`shape_general`
+tells callers that this is allowed. Training over many shapes is :mod:`pushmodels.shape_general`.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+from torch import nn
+
+from pushdata import ConfigError, Shape
+from pushmodels._registry import register_model
+from pushmodels.base import DynamicsModel
+from pushmodels.features import point_index
+from pushmodels.planar import relative_pose
+
+__all__ = ["PointNetDynamics", "ShapeEncoder", "N_OUTLINE", "ARC_OFFSETS_M", "shape_tables", "N_PUSH_FEATURES",
+           "push_features", "set_statistics", "static_rows"]
+
+N_OUTLINE = 64
+"""Outline samples the encoder reads per shape."""
+ARC_OFFSETS_M = (-0.04, -0.02, -0.01, 0.01, 0.02, 0.04)
+"""Arc-length offsets (m, clockwise positive) of the outline points around the contact that enter the input."""
+N_PUSH_FEATURES = 10
+"""Per-push features: d_x, d_y, l, c x d, c . d, cos phi, sin phi, l d_x, l d_y, l (c x d)."""
+_GLOBAL_SCALE = (0.01, 0.05)  # m^2 and m: area and radius of gyration are divided by these
+
+
+def _points_at_arc(polygon: np.ndarray, arc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points and outward normals at arc lengths ``arc`` (m, clockwise from vertex 0, wrapped) of a polygon."""
+    edges = np.roll(polygon, -1, 0) - polygon
+    lengths = np.linalg.norm(edges, axis=1)
+    cumulative = np.concatenate([[0.0], np.cumsum(lengths)])
+    arc = np.mod(arc, cumulative[-1])
+    edge = np.clip(np.searchsorted(cumulative, arc, side="right") - 1, 0, len(edges) - 1)
+    frac = (arc - cumulative[edge]) / lengths[edge]
+    points = polygon[edge] + frac[:, None] * edges[edge]
+    direction = edges[edge] / lengths[edge, None]
+    return points, np.stack([-direction[:, 1], direction[:, 0]], axis=1)
+
+
+def static_rows(polygon: np.ndarray, arcs: np.ndarray) -> np.ndarray:
+    """Per-point input rows at arc lengths ``arcs`` (m, clockwise from vertex 0) of a clockwise polygon.
+
+    Each row is ``[c_x, c_y, n_x, n_y]`` followed by the offsets from ``c`` of the outline points at
+    :data:`ARC_OFFSETS_M` around it, body frame, metres.
+    """
+    points, normals = _points_at_arc(polygon, arcs)
+    columns = [points, normals]
+    for offset in ARC_OFFSETS_M:
+        around, _ = _points_at_arc(polygon, arcs + offset)
+        columns.append(around - points)
+    return np.concatenate(columns, axis=1)
+
+
+def shape_tables(shape: Shape) -> dict[str, np.ndarray]:
+    """What ``pointnet`` reads of a shape, in the body frame (float64 numpy).
+
+    Returns:
+        ``outline`` ``(N_OUTLINE, 4)`` points and normals; ``static`` ``(n_p, 4 + 2 * len(ARC_OFFSETS_M))``:
+        per perimeter point ``c``, ``n`` and the offsets of the outline points around it from ``c`` (m);
+        ``global`` ``(2,)``: area and radius of gyration, scaled to order 1.
+    """
+    polygon = np.asarray(shape.polygon_body, dtype=float)
+    perimeter = shape.perimeter
+    arcs = (np.arange(N_OUTLINE) + 0.5) * perimeter / N_OUTLINE
+    outline_points, outline_normals = _points_at_arc(polygon, arcs)
+    n_p = shape.n_perimeter
+    point_arcs = (np.arange(n_p) + 0.5) * perimeter / n_p  # as the shape's own perimeter table
+    x, y = polygon[:, 0], polygon[:, 1]
+    x1, y1 = np.roll(x, -1), np.roll(y, -1)
+    cross = x * y1 - x1 * y
+    polar = abs(float(np.sum(cross * (x * x + x * x1 + x1 * x1 + y * y + y * y1 + y1 * y1)) / 12.0))
+    gyration = math.sqrt(polar / shape.area)
+    return {
+        "outline": np.concatenate([outline_points, outline_normals], axis=1),
+        "static": static_rows(polygon, point_arcs),
+        "global": np.array([shape.area / _GLOBAL_SCALE[0], gyration / _GLOBAL_SCALE[1]]),
+    }
+
+
+def _widths(name: str, value: Any) -> tuple[int, ...]:
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or not value:
+        raise ConfigError(f"{name} must be a non-empty list of layer widths, got {value!r}.")
+    for width in value:
+        if isinstance(width, bool) or not isinstance(width, numbers.Integral) or not 1 <= int(width) <= 4096:
+            raise ConfigError(f"each {name} width must be an integer in [1, 4096], got {width!r}.")
+    return tuple(int(w) for w in value)
+
+
+class ShapeEncoder(nn.Module):
+    """PointNet/DeepSets encoder: ``(S, M, 4)`` outline tokens and ``(S, 2)`` globals -> ``(S, embed_dim)``.
+
+    A shared per-point MLP, max- and mean-pooled over the ``M`` points (permutation invariant), concatenated
+    with the global scalars and projected.
+    """
+
+    def __init__(self, widths: Sequence[int], embed_dim: int) -> None:
+        super().__init__()
+        layers: list[nn.Module] = []
+        previous = 4
+        for width in widths:
+            layers += [nn.Linear(previous, width), nn.SiLU()]
+            previous = width
+        self.point_mlp = nn.Sequential(*layers)
+        self.project = nn.Sequential(nn.Linear(2 * previous + 2, embed_dim), nn.SiLU(),
+                                     nn.Linear(embed_dim, embed_dim))
+
+    def forward(self, outline: torch.Tensor, global_: torch.Tensor) -> torch.Tensor:
+        """Embed ``S`` shapes: ``outline (S, M, 4)`` body-frame points and normals, ``global_ (S, 2)``."""
+        h = self.point_mlp(outline)
+        pooled = torch.cat([h.max(dim=1).values, h.mean(dim=1), global_], dim=1)
+        return self.project(pooled)
+
+
+def set_statistics(model: DynamicsModel, features: torch.Tensor, delta: torch.Tensor) -> None:
+    """Set ``input_mean/std`` from raw features ``(N, F)`` and ``output_mean/std`` from displacements ``(N, 3)``.
+
+    Columns with (near) zero spread keep a standard deviation of 1.
+    """
+    for (mean_name, std_name), values in ((("input_mean", "input_std"), features),
+                                          (("output_mean", "output_std"), delta)):
+        mean, std = values.mean(0), values.std(0, unbiased=False)
+        std = torch.where(std > 1e-9, std, torch.ones_like(std))
+        getattr(model, mean_name).copy_(mean)
+        getattr(model, std_name).copy_(std)
+
+
+def push_features(static: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+    """Per-push features ``(B, 10)`` from the raw per-point rows ``static (B, F)`` (``c``, ``n`` first) and actions.
+
+    Body frame: ``d = -R(phi) n`` is the push direction, ``c x d`` the moment arm (m).
+    """
+    c, n = static[:, 0:2], static[:, 2:4]
+    phi, length = action[:, 1], action[:, 2]
+    cos, sin = torch.cos(phi), torch.sin(phi)
+    d_x, d_y = -(cos * n[:, 0] - sin * n[:, 1]), -(sin * n[:, 0] + cos * n[:, 1])
+    cross = c[:, 0] * d_y - c[:, 1] * d_x
+    dot = c[:, 0] * d_x + c[:, 1] * d_y
+    return torch.stack([d_x, d_y, length, cross, dot, cos, sin, length * d_x, length * d_y, length * cross], dim=1)
+
+
+@register_model("pointnet", default_epochs=150)
+class PointNetDynamics(DynamicsModel):
+    """Shape-general, SE(2)-invariant dynamics: a PointNet shape embedding plus body-frame push geometry.
+
+    Args:
+        shape: the shape this object is bound to (any shape: see :meth:`for_shape`).
+        hidden: widths of the dynamics MLP's hidden layers.
+        encoder: widths of the encoder's per-point MLP.
+        embed_dim: size of the shape embedding.
+
+    Attributes:
+        invariant: ``True`` (see :meth:`displacement`). shape_general: ``True``: the weights hold for every
+            shape; bind them to another with :meth:`for_shape`.
+    """
+
+    invariant: ClassVar[bool] = True
+    shape_general: ClassVar[bool] = True
+    static_table: torch.Tensor
+    outline: torch.Tensor
+    global_features: torch.Tensor
+
+    def __init__(self, shape: Shape, hidden: Sequence[int] = (256, 256, 256), encoder: Sequence[int] = (64, 128, 256),
+                 embed_dim: int = 128) -> None:
+        super().__init__(shape, pose_inputs=False)
+        self.hidden = _widths("hidden", hidden)
+        self.encoder_widths = _widths("encoder", encoder)
+        self.embed_dim = _widths("embed_dim", [embed_dim])[0]
+        tables = shape_tables(shape)
+        self.register_buffer("static_table", torch.tensor(tables["static"], dtype=torch.float32), persistent=False)
+        self.register_buffer("outline", torch.tensor(tables["outline"], dtype=torch.float32), persistent=False)
+        self.register_buffer("global_features", torch.tensor(tables["global"], dtype=torch.float32),
+                             persistent=False)
+        n_static = self.static_table.shape[1]
+        self.register_buffer("input_mean", torch.zeros(n_static + N_PUSH_FEATURES))
+        self.register_buffer("input_std", torch.ones(n_static + N_PUSH_FEATURES))
+        self.encoder = ShapeEncoder(self.encoder_widths, self.embed_dim)
+        self.static_layer = nn.Linear(n_static, self.hidden[0])
+        self.push_layer = nn.Linear(N_PUSH_FEATURES, self.hidden[0], bias=False)
+        self.embed_layer = nn.Linear(self.embed_dim, self.hidden[0], bias=False)
+        self.linears = nn.ModuleList(nn.Linear(a, b) for a, b in zip(self.hidden[:-1], self.hidden[1:]))
+        self.output_layer = nn.Linear(self.hidden[-1], 3)
+        self.act = nn.SiLU()
+        self._cached_embedding: torch.Tensor | None = None
+
+    # ------------------------------------------------------------------ binding and caching
+    def for_shape(self, shape: Shape) -> PointNetDynamics:
+        """The same weights and normalisation bound to ``shape`` (a new model, in this one's mode and device)."""
+        bound = PointNetDynamics(shape, **self.config())
+        keep = {k: v for k, v in self.state_dict().items() if k not in ("perimeter_points_body", "cloud_body")}
+        bound.load_state_dict(keep, strict=False)
+        return bound.to(self.device).train(self.training)
+
+    def train(self, mode: bool = True) -> PointNetDynamics:
+        """Switch mode; forgets the cached embedding (weights may change while training)."""
+        self._cached_embedding = None
+        return super().train(mode)
+
+    def embedding(self) -> torch.Tensor:
+        """The bound shape's embedding ``(embed_dim,)``; cached in eval mode (computed once per shape)."""
+        if self.training:
+            return self.encoder(self.outline[None], self.global_features[None])[0]
+        if self._cached_embedding is None or self._cached_embedding.device != self.outline.device:
+            with torch.no_grad():
+                self._cached_embedding = self.encoder(self.outline[None], self.global_features[None])[0]
+        return self._cached_embedding
+
+    def _load_from_state_dict(self, *args: Any, **kwargs: Any) -> None:  # new weights: a new embedding
+        self._cached_embedding = None
+        super()._load_from_state_dict(*args, **kwargs)
+
+    # ------------------------------------------------------------------ the network
+    def network_batch(self, static: torch.Tensor, push: torch.Tensor, embedding: torch.Tensor) -> torch.Tensor:
+        """Standardised ``delta (B, 3)`` from raw per-point rows ``(B, F)``, raw push features ``(B, 10)`` and
+        per-row shape embeddings ``(B, embed_dim)`` (the multi-shape training path)."""
+        n = static.shape[1]
+        static_n = (static - self.input_mean[:n]) / self.input_std[:n]
+        push_n = (push - self.input_mean[n:]) / self.input_std[n:]
+        h = self.static_layer(static_n) + self.push_layer(push_n) + self.embed_layer(embedding)
+        h = self.act(h)
+        for linear in self.linears:
+            h = self.act(linear(h))
+        return self.output_layer(h)
+
+    def displacement(self, action: torch.Tensor, point_index_: torch.Tensor | None = None) -> torch.Tensor:
+        """Body-frame displacements ``(B, 3)`` ``[dx_body (m), dy_body (m), dtheta (rad)]`` of actions ``(B, 3)``.
+
+        The same for every world pose. ``p`` is rounded and taken modulo ``n_p``; no validation (hot path).
+        """
+        action = action.to(self.cloud_body.dtype)
+        p = point_index(action, self.n_points) if point_index_ is None else torch.remainder(point_index_.long(),
+                                                                                          self.n_points)
+        static = self.static_table.index_select(0, p)
+        embedding = self.embedding().expand(len(action), -1)
+        out = self.network_batch(static, push_features(static, action), embedding)
+        return out * self.output_std + self.output_mean
+
+    def predict_delta(self, state: torch.Tensor, action: torch.Tensor,
+                      point_index: torch.Tensor | None = None) -> torch.Tensor:
+        """Body-frame displacement ``(B, 3)``: :meth:`displacement` (``state`` is not used)."""
+        del state
+        return self.displacement(action, point_index)
+
+    def fit_normalization(self, state: torch.Tensor, action: torch.Tensor, next_state: torch.Tensor) -> None:
+        """Feature and output statistics of this shape's training transitions ``(N, 3)`` each (float64).
+
+        Multi-shape training sets them over all shapes instead (:mod:`pushmodels.shape_general`).
+        """
+        action64 = action.detach().double().cpu()
+        p = point_index(action64, self.n_points)
+        static = self.static_table.double().cpu().index_select(0, p)
+        features = torch.cat([static, push_features(static, action64)], dim=1)
+        delta = relative_pose(state.detach().double().cpu(), next_state.detach().double().cpu())
+        set_statistics(self, features, delta)
+
+    def config(self) -> dict[str, Any]:
+        """Architecture options: ``hidden``, ``encoder``, ``embed_dim``."""
+        return {"hidden": list(self.hidden), "encoder": list(self.encoder_widths), "embed_dim": self.embed_dim}

@@ -1,0 +1,524 @@
+"""Training the shape-general ``pointnet`` model over many shapes, and fine-tuning it on one.
+
+Data: any number of datasets (files or shard folders), one shape each (a folder of per-shape files, as
+``pushctl dataset build --shape shapes/ --out data/family/`` writes, opens as one :class:`ShapeSet`). Shapes,
+not trajectories, are split: :attr:`ShapeGeneralConfig.validation_shapes` of them are held out and pick the
+best epoch, so the validation error is already a zero-shot error on unseen shapes.
+
+Each step draws :attr:`~ShapeGeneralConfig.shapes_per_batch` shapes and
+:attr:`~ShapeGeneralConfig.pushes_per_shape` pushes of each, encodes those shapes once, and applies the
+free augmentations of planar pushing: the whole body frame turned by a random angle per shape (the
+simulator is invariant to it), and (with probability 1/2) mirrored about its x axis together with the push
+and the displacement (friction is isotropic). The loss is the pose loss (3): the mean distance between the
+shape's cloud points moved by the predicted and by the true displacement, metres.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from pushdata import ConfigError, DatasetError, Shape, load
+from pushdata.config import check_config_keys
+from pushmodels.planar import relative_pose
+from pushmodels.pointnet import ARC_OFFSETS_M, PointNetDynamics, push_features, set_statistics, shape_tables
+
+__all__ = ["ShapeGeneralConfig", "ShapeSet", "load_shape_set", "train_shape_general", "point_errors_body",
+           "EpochRecord"]
+
+
+@dataclass(frozen=True)
+class ShapeGeneralConfig:
+    """Settings of multi-shape training (and of fine-tuning, which uses the same loop on one shape).
+
+    Args:
+        epochs: passes over the training transitions.
+        learning_rate: peak of the one-cycle schedule (AdamW).
+        weight_decay: AdamW weight decay.
+        shapes_per_batch, pushes_per_shape: a step's batch is this many shapes times this many pushes.
+        validation_shapes: fraction of the shapes held out to pick the best epoch (0 for fine-tuning).
+        rotate, mirror: the augmentations of the module docstring.
+        seed: seeds the split, the batches, the augmentations and the initial weights.
+        threads: torch CPU threads (None: torch's default).
+        model: architecture options of :class:`~pushmodels.pointnet.PointNetDynamics`.
+    """
+
+    epochs: int = 150
+    learning_rate: float = 2e-3
+    weight_decay: float = 1e-4
+    shapes_per_batch: int = 32
+    pushes_per_shape: int = 32
+    validation_shapes: float = 0.1
+    rotate: bool = True
+    mirror: bool = True
+    seed: int = 0
+    threads: int | None = None
+    model: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name, low, high in (("epochs", 1, 100_000), ("shapes_per_batch", 1, 4096), ("pushes_per_shape", 1, 4096)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+                raise ConfigError(f"ShapeGeneralConfig.{name}={value!r} must be an integer in [{low}, {high}].")
+        if not (0 < self.learning_rate <= 1 and 0 <= self.weight_decay <= 1):
+            raise ConfigError("ShapeGeneralConfig: learning_rate must be in (0, 1] and weight_decay in [0, 1].")
+        if not 0 <= self.validation_shapes < 1:
+            raise ConfigError(f"ShapeGeneralConfig.validation_shapes={self.validation_shapes!r} must be in [0, 1).")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON form (stored in the checkpoint)."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ShapeGeneralConfig:
+        """Inverse of :meth:`to_dict`; unknown keys are refused with suggestions."""
+        check_config_keys(cls, data)
+        return cls(**data)
+
+
+@dataclass
+class ShapeSet:
+    """Transitions of many shapes, with each shape's tables (body frame, float64 numpy).
+
+    Attributes:
+        shapes: the shapes, in order. sources: the dataset path and SHA-256 of each shape.
+        shape_index, trajectory ``(N,)`` int64; action, delta ``(N, 3)``: ``[p, phi, l]`` and the body-frame
+        displacement ``[dx, dy, dtheta]`` (m, rad).
+    """
+
+    shapes: list[Shape]
+    sources: list[dict[str, str]]
+    shape_index: np.ndarray
+    trajectory: np.ndarray
+    action: np.ndarray
+    delta: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.action)
+
+    def subset(self, shapes: Sequence[int]) -> ShapeSet:
+        """The transitions of the given shape numbers, renumbered ``0..len(shapes)-1``."""
+        order = list(shapes)
+        remap = np.full(len(self.shapes), -1)
+        remap[order] = np.arange(len(order))
+        rows = np.isin(self.shape_index, order)
+        return ShapeSet([self.shapes[k] for k in order], [self.sources[k] for k in order],
+                        remap[self.shape_index[rows]], self.trajectory[rows], self.action[rows], self.delta[rows])
+
+
+def load_shape_set(paths: Sequence[str | Path]) -> ShapeSet:
+    """Open datasets (files, shard folders, or folders of per-shape files) as one :class:`ShapeSet`.
+
+    Raises:
+        DatasetError: nothing to read, or two inputs hold the same shape name with different geometry.
+    """
+    files: list[Path] = []
+    for item in paths:
+        path = Path(item)
+        if path.is_dir() and not (path / "manifest.json").exists() and not any(path.glob("*-shard*.h5")):
+            files += sorted(p for p in path.glob("*.h5") if not p.name.startswith("."))
+        else:
+            files.append(path)
+    if not files:
+        raise DatasetError(f"no datasets found in {[str(p) for p in paths]}; build some with "
+                           "`pushctl dataset build --shape shapes/ --out data/family/`.")
+    shapes: list[Shape] = []
+    sources: list[dict[str, str]] = []
+    parts: dict[str, list[np.ndarray]] = {"shape_index": [], "trajectory": [], "action": [], "delta": []}
+    for path in files:
+        ds = load(path)
+        if any(s.name == ds.shape.name for s in shapes):
+            raise DatasetError(f"shape {ds.shape.name!r} appears twice (again in {str(path)!r}); give each shape once.")
+        t = ds.transitions()
+        delta = relative_pose(torch.from_numpy(t.state), torch.from_numpy(t.next_state)).numpy()
+        parts["shape_index"].append(np.full(len(t), len(shapes), dtype=np.int64))
+        parts["trajectory"].append(t.trajectory)
+        parts["action"].append(t.action)
+        parts["delta"].append(delta)
+        shapes.append(ds.shape)
+        sources.append({"path": str(path), "sha256": ds.sha256, "shape": ds.shape.name})
+    return ShapeSet(shapes, sources, *(np.concatenate(parts[k]) for k in ("shape_index", "trajectory", "action",
+                                                                           "delta")))
+
+
+# ---------------------------------------------------------------------- tensors and augmentation
+@dataclass
+class _Tensors:
+    """A :class:`ShapeSet` as float32 tensors: per-transition raw features and per-shape tables."""
+
+    static: torch.Tensor      # (N, F) per-point rows of each push
+    push: torch.Tensor        # (N, 10)
+    delta: torch.Tensor       # (N, 3)
+    shape_index: torch.Tensor  # (N,) long
+    outline: torch.Tensor     # (S, M, 4)
+    global_: torch.Tensor     # (S, 2)
+    cloud: torch.Tensor       # (S, n_cloud, 2)
+    rows_of_shape: list[torch.Tensor]
+
+
+def _tensors(data: ShapeSet) -> _Tensors:
+    tables = [shape_tables(s) for s in data.shapes]
+    p = data.action[:, 0].astype(np.int64)
+    static = np.empty((len(data), tables[0]["static"].shape[1]))
+    for k, table in enumerate(tables):
+        rows = data.shape_index == k
+        static[rows] = table["static"][p[rows]]
+    static_t = torch.from_numpy(static)
+    push = push_features(static_t, torch.from_numpy(data.action))
+    index = torch.from_numpy(data.shape_index)
+    return _Tensors(
+        static_t.float(), push.float(), torch.from_numpy(data.delta).float(), index,
+        torch.tensor(np.stack([t["outline"] for t in tables]), dtype=torch.float32),
+        torch.tensor(np.stack([t["global"] for t in tables]), dtype=torch.float32),
+        torch.tensor(np.stack([s.cloud_body for s in data.shapes]), dtype=torch.float32),
+        [torch.nonzero(index == k).flatten() for k in range(len(data.shapes))],
+    )
+
+
+def _rotate_pairs(values: torch.Tensor, cos: torch.Tensor, sin: torch.Tensor) -> torch.Tensor:
+    """Rotate every ``(x, y)`` column pair of ``values (B, 2k)`` by per-row angles (``cos``, ``sin`` ``(B,)``)."""
+    x, y = values[:, 0::2], values[:, 1::2]
+    out = torch.empty_like(values)
+    out[:, 0::2] = cos[:, None] * x - sin[:, None] * y
+    out[:, 1::2] = sin[:, None] * x + cos[:, None] * y
+    return out
+
+
+_N_OFFSETS = len(ARC_OFFSETS_M)
+_PUSH_PAIRS = (0, 7)  # columns of (d_x, d_y) and (l d_x, l d_y) in the push features
+_PUSH_ODD = (3, 6, 9)  # c x d, sin phi, l (c x d): change sign under a mirror
+
+
+def _mirror_static(static: torch.Tensor) -> torch.Tensor:
+    """Mirror per-point rows about the body x axis: y components negate, the arc offsets reverse order."""
+    out = static.clone()
+    out[:, 1::2] = -out[:, 1::2]
+    offsets = out[:, 4:].reshape(len(out), _N_OFFSETS, 2)
+    out[:, 4:] = offsets.flip(1).reshape(len(out), -1)
+    return out
+
+
+def _mirror_push(push: torch.Tensor) -> torch.Tensor:
+    out = push.clone()
+    for column in _PUSH_PAIRS:
+        out[:, column + 1] = -out[:, column + 1]
+    for column in _PUSH_ODD:
+        out[:, column] = -out[:, column]
+    return out
+
+
+def _augment_push(push: torch.Tensor, cos: torch.Tensor, sin: torch.Tensor) -> torch.Tensor:
+    out = push.clone()
+    for column in _PUSH_PAIRS:
+        out[:, column:column + 2] = _rotate_pairs(push[:, column:column + 2], cos, sin)
+    return out
+
+
+def point_errors_body(delta_a: torch.Tensor, delta_b: torch.Tensor, cloud: torch.Tensor) -> torch.Tensor:
+    """Mean distance (m) per row between a per-row cloud ``(B, N, 2)`` moved by two displacements ``(B, 3)``."""
+    d_cos = torch.cos(delta_a[:, 2]) - torch.cos(delta_b[:, 2])
+    d_sin = torch.sin(delta_a[:, 2]) - torch.sin(delta_b[:, 2])
+    px, py = cloud[..., 0], cloud[..., 1]
+    diff_x = d_cos[:, None] * px - d_sin[:, None] * py + (delta_a[:, 0] - delta_b[:, 0])[:, None]
+    diff_y = d_sin[:, None] * px + d_cos[:, None] * py + (delta_a[:, 1] - delta_b[:, 1])[:, None]
+    return torch.linalg.vector_norm(torch.stack([diff_x, diff_y], dim=-1), dim=-1).mean(dim=1)
+
+
+def _predict(model: PointNetDynamics, data: _Tensors, rows: torch.Tensor, shapes: torch.Tensor,
+             angle: torch.Tensor | None, mirror: torch.Tensor | None) -> torch.Tensor:
+    """Predicted displacements ``(B, 3)`` of ``rows`` in the original body frame (augmentations undone)."""
+    static, push = data.static[rows], data.push[rows]
+    outline, global_ = data.outline[shapes], data.global_[shapes]
+    local = torch.searchsorted(shapes, data.shape_index[rows])  # row -> position in `shapes` (sorted)
+    if mirror is not None:
+        flip = mirror[local]
+        static = torch.where(flip[:, None], _mirror_static(static), static)
+        push = torch.where(flip[:, None], _mirror_push(push), push)
+        flipped = outline.clone()
+        flipped[..., 1::2] = -flipped[..., 1::2]
+        outline = torch.where(mirror[:, None, None], flipped, outline)
+    if angle is not None:
+        cos, sin = torch.cos(angle), torch.sin(angle)
+        static = _rotate_pairs(static, cos[local], sin[local])
+        push = _augment_push(push, cos[local], sin[local])
+        m = outline.shape[1]
+        outline = _rotate_pairs(outline.reshape(-1, 4), cos.repeat_interleave(m), sin.repeat_interleave(m)
+                                ).reshape(outline.shape)
+    embedding = model.encoder(outline, global_)[local]
+    out = model.network_batch(static, push, embedding) * model.output_std + model.output_mean
+    if angle is not None:  # back to the original body frame
+        out = torch.cat([_rotate_pairs(out[:, :2], torch.cos(-angle)[local], torch.sin(-angle)[local]), out[:, 2:]],
+                        dim=1)
+    if mirror is not None:
+        sign = torch.where(mirror[local], -1.0, 1.0)
+        out = torch.stack([out[:, 0], out[:, 1] * sign, out[:, 2] * sign], dim=1)
+    return out
+
+
+def _evaluate(model: PointNetDynamics, data: _Tensors, chunk: int = 8192) -> np.ndarray:
+    """Per-transition point errors (m) in eval mode, no augmentation."""
+    model.eval()
+    errors = []
+    with torch.no_grad():
+        for lo in range(0, len(data.delta), chunk):
+            rows = torch.arange(lo, min(lo + chunk, len(data.delta)))
+            shapes = torch.unique(data.shape_index[rows])
+            pred = _predict(model, data, rows, shapes, None, None)
+            errors.append(point_errors_body(pred, data.delta[rows], data.cloud[data.shape_index[rows]]))
+    return torch.cat(errors).numpy() if errors else np.zeros(0)
+
+
+@dataclass(frozen=True)
+class EpochRecord:
+    """One epoch: mean training loss and validation error (m per point), learning rate, seconds so far."""
+
+    epoch: int
+    train_loss: float
+    val_loss: float
+    lr: float
+    seconds: float
+
+
+def _fit_statistics(model: PointNetDynamics, data: _Tensors, config: ShapeGeneralConfig) -> None:
+    """Input/output statistics over the training transitions, symmetric under the augmentations used.
+
+    Turning the body frame mixes the two components of every vector, so each ``(x, y)`` pair gets mean 0 and
+    one shared spread ``sqrt(E[x^2 + y^2] / 2)``; mirroring flips the sign of the odd scalars (``c x d``,
+    ``sin phi``, ``dtheta``), so they get mean 0 and spread ``sqrt(E[v^2])``.
+    """
+    features = torch.cat([data.static, data.push], dim=1).double()
+    delta = data.delta.double()
+    set_statistics(model, features, delta)
+    n_static = data.static.shape[1]
+    pairs = [(c, c + 1) for c in range(0, n_static, 2)] + [(n_static + c, n_static + c + 1) for c in _PUSH_PAIRS]
+    odd = [n_static + c for c in _PUSH_ODD]
+    for values, mean, std, value_pairs, value_odd in ((features, model.input_mean, model.input_std, pairs, odd),
+                                                      (delta, model.output_mean, model.output_std, [(0, 1)], [2])):
+        if config.rotate:
+            for a, b in value_pairs:
+                spread = torch.sqrt((values[:, a] ** 2 + values[:, b] ** 2).mean() / 2).clamp_min(1e-9)
+                mean[a] = mean[b] = 0.0
+                std[a] = std[b] = spread
+        if config.mirror:
+            for a in value_odd:
+                mean[a] = 0.0
+                std[a] = torch.sqrt((values[:, a] ** 2).mean()).clamp_min(1e-9)
+
+
+def _split_shapes(n: int, fraction: float, rng: np.random.Generator) -> tuple[list[int], list[int]]:
+    n_val = int(round(fraction * n))
+    if fraction > 0 and n_val == 0 and n > 1:
+        n_val = 1
+    order = rng.permutation(n)
+    return sorted(order[n_val:].tolist()), sorted(order[:n_val].tolist())
+
+
+def train_shape_general(
+    data: ShapeSet,
+    config: ShapeGeneralConfig,
+    *,
+    model: PointNetDynamics | None = None,
+    progress: Callable[[EpochRecord], None] | None = None,
+) -> tuple[PointNetDynamics, list[EpochRecord], dict[str, Any]]:
+    """Train ``pointnet`` on many shapes (or fine-tune ``model`` when given) and return the best epoch's model.
+
+    Args:
+        data: the transitions (:func:`load_shape_set`).
+        config: the settings.
+        model: start from these weights and statistics (fine-tuning) instead of fresh ones.
+        progress: called after every epoch.
+
+    Returns:
+        The model (eval mode, bound to the first training shape), the history, and a split record
+        (training and validation shape names).
+    """
+    rng = np.random.default_rng(np.random.SeedSequence([config.seed, 17]))
+    generator = torch.Generator().manual_seed(int(config.seed))
+    train_ids, val_ids = _split_shapes(len(data.shapes), config.validation_shapes, rng)
+    train_data, val_data = data.subset(train_ids), data.subset(val_ids) if val_ids else None
+    previous_threads = torch.get_num_threads()
+    if config.threads:
+        torch.set_num_threads(config.threads)
+    try:
+        if model is None:
+            torch.manual_seed(int(config.seed))
+            model = PointNetDynamics(train_data.shapes[0], **config.model)
+            fresh = True
+        else:
+            model = model.for_shape(train_data.shapes[0])
+            fresh = False
+        train_t = _tensors(train_data)
+        val_t = _tensors(val_data) if val_data is not None else None
+        if fresh:
+            _fit_statistics(model, train_t, config)
+        history = _fit(model, train_t, val_t, config, rng, generator, progress)
+    finally:
+        torch.set_num_threads(previous_threads)
+    split = {"train_shapes": [s.name for s in train_data.shapes],
+             "validation_shapes": [s.name for s in val_data.shapes] if val_data is not None else []}
+    return model.eval(), history, split
+
+
+def _fit(model: PointNetDynamics, train_t: _Tensors, val_t: _Tensors | None, config: ShapeGeneralConfig,
+         rng: np.random.Generator, generator: torch.Generator,
+         progress: Callable[[EpochRecord], None] | None) -> list[EpochRecord]:
+    n_shapes = len(train_t.rows_of_shape)
+    per_step = min(config.shapes_per_batch, n_shapes) * config.pushes_per_shape
+    steps_per_epoch = max(1, math.ceil(len(train_t.delta) / per_step))
+    optimizer = torch.optim.AdamW(model.parameters(), lr=config.learning_rate, weight_decay=config.weight_decay)
+    schedule = torch.optim.lr_scheduler.OneCycleLR(optimizer, max_lr=config.learning_rate,
+                                                   total_steps=config.epochs * steps_per_epoch, pct_start=0.15)
+    history: list[EpochRecord] = []
+    best = (math.inf, {k: v.clone() for k, v in model.state_dict().items()})
+    start = time.perf_counter()
+    for epoch in range(1, config.epochs + 1):
+        model.train()
+        losses = []
+        for _ in range(steps_per_epoch):
+            loss = _step(model, train_t, config, rng, generator)
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            schedule.step()
+            losses.append(float(loss.detach()))
+        val = float(_evaluate(model, val_t).mean()) if val_t is not None else float(np.mean(losses))
+        if val < best[0]:
+            best = (val, {k: v.clone() for k, v in model.state_dict().items()})
+        record = EpochRecord(epoch, float(np.mean(losses)), val, float(schedule.get_last_lr()[0]),
+                             time.perf_counter() - start)
+        history.append(record)
+        if progress:
+            progress(record)
+    model.load_state_dict(best[1])
+    return history
+
+
+def _step(model: PointNetDynamics, data: _Tensors, config: ShapeGeneralConfig, rng: np.random.Generator,
+          generator: torch.Generator) -> torch.Tensor:
+    n_shapes = len(data.rows_of_shape)
+    chosen = np.sort(rng.choice(n_shapes, size=min(config.shapes_per_batch, n_shapes), replace=False))
+    rows = torch.cat([
+        data.rows_of_shape[k][torch.randint(len(data.rows_of_shape[k]), (config.pushes_per_shape,),
+                                            generator=generator)]
+        for k in chosen
+    ])
+    shapes = torch.from_numpy(chosen)
+    angle = torch.rand(len(chosen), generator=generator) * 2 * math.pi if config.rotate else None
+    mirror = torch.rand(len(chosen), generator=generator) < 0.5 if config.mirror else None
+    pred = _predict(model, data, rows, shapes, angle, mirror)
+    return point_errors_body(pred, data.delta[rows], data.cloud[data.shape_index[rows]]).mean()
+
+
+def evaluate_shape_set(model: PointNetDynamics, data: ShapeSet) -> dict[str, dict[str, float]]:
+    """Zero-shot (or fine-tuned) point errors per shape: mean and 95th percentile in millimetres."""
+    tensors = _tensors(data)
+    errors = _evaluate(model, tensors)
+    out = {}
+    for k, shape in enumerate(data.shapes):
+        e = errors[data.shape_index == k] * 1000
+        out[shape.name] = {"mean_mm": float(e.mean()), "p95_mm": float(np.percentile(e, 95)), "n": int(len(e))}
+    return out
+
+
+
+# ---------------------------------------------------------------------- checkpoints
+FAMILY_TOLERANCE = 0.15
+"""How far (relative) a shape's size or aspect may leave the training family's range before a warning."""
+
+
+def _family_record(shapes: Sequence[Shape]) -> dict[str, Any]:
+    extents = np.array([s.extent for s in shapes])
+    sizes = extents.max(1)
+    aspects = extents.max(1) / extents.min(1)
+    return {"label": "any", "n_shapes": len(shapes), "size_range_m": [float(sizes.min()), float(sizes.max())],
+            "aspect_range": [float(aspects.min()), float(aspects.max())],
+            "area_range_m2": [float(min(s.area for s in shapes)), float(max(s.area for s in shapes))]}
+
+
+def family_warning(meta: dict[str, Any], shape: Shape) -> str | None:
+    """A sentence when ``shape`` lies outside the size, aspect or area range the model was trained on."""
+    family = meta.get("shape_general") or {}
+    checks = (("size", float(shape.extent.max()), family.get("size_range_m"), "m"),
+              ("aspect ratio", float(shape.extent.max() / shape.extent.min()), family.get("aspect_range"), ""),
+              ("area", float(shape.area), family.get("area_range_m2"), "m^2"))
+    outside = []
+    for what, value, bounds, unit in checks:
+        if bounds and not (bounds[0] * (1 - FAMILY_TOLERANCE) <= value <= bounds[1] * (1 + FAMILY_TOLERANCE)):
+            outside.append(f"{what} {value:.3g}{unit and ' ' + unit} (trained on {bounds[0]:.3g}..{bounds[1]:.3g})")
+    if not outside:
+        return None
+    return (f"shape {shape.name!r} lies outside the shapes this model was trained on: {'; '.join(outside)}; "
+            "its predictions may be poor: fine-tune it with `pushctl zoo finetune`.")
+
+
+def _history_csv(history: Sequence[EpochRecord]) -> bytes:
+    lines = ["epoch,train_loss_m,val_loss_m,lr,elapsed_s"]
+    lines += [f"{r.epoch},{r.train_loss:.9g},{r.val_loss:.9g},{r.lr:.9g},{r.seconds:.9g}" for r in history]
+    return ("\n".join(lines) + "\n").encode()
+
+
+def save_shape_general(model: PointNetDynamics, out_dir: str | Path, *, data: ShapeSet, config: ShapeGeneralConfig,
+                       history: Sequence[EpochRecord], split: dict[str, Any], command: str = "",
+                       finetuned_from: str | None = None, overwrite: bool = False) -> Path:
+    """Write a ``pointnet`` checkpoint folder (weights, config.json with the family, history, loss curve, card)."""
+    from pushmodels.checkpoint import checkpoint_meta, save_checkpoint
+    from pushmodels.plots import loss_curve_png
+
+    best = min(history, key=lambda r: r.val_loss)
+    meta = checkpoint_meta(
+        model,
+        shape_general=None if finetuned_from else _family_record(data.shapes),
+        train={"kind": "finetune" if finetuned_from else "shape_general", **config.to_dict(),
+               "finetuned_from": finetuned_from, "command": command},
+        datasets=data.sources,
+        split=split,
+        metrics={"best_val_loss_m": best.val_loss, "best_epoch": best.epoch, "epochs_run": len(history),
+                 "final_train_loss_m": history[-1].train_loss, "train_time_s": history[-1].seconds},
+    )
+    meta["model"]["input_layout"] = ["static: c_x, c_y, n_x, n_y, outline offsets at "
+                                     f"{list(ARC_OFFSETS_M)} m (x, y)", "push: d_x, d_y, l, c_cross_d, c_dot_d, "
+                                     "cos_phi, sin_phi, l_d_x, l_d_y, l_c_cross_d", "shape: outline embedding"]
+    extra = {"history.csv": _history_csv(history),
+             "loss.png": loss_curve_png([r.train_loss for r in history], [r.val_loss for r in history],
+                                        title=f"pointnet: training and validation ({len(data.shapes)} shapes)")}
+    return save_checkpoint(model, out_dir, meta, extra_files=extra, overwrite=overwrite)
+
+
+def finetune(model: PointNetDynamics, dataset: str | Path, config: ShapeGeneralConfig,
+             progress: Callable[[EpochRecord], None] | None = None
+             ) -> tuple[PointNetDynamics, list[EpochRecord], dict[str, Any], ShapeSet]:
+    """Adapt a shape-general model to the shape of ``dataset`` (a few hundred pushes are enough).
+
+    Trajectories (not shapes) are split: a fifth of them pick the best epoch. The model's normalisation is
+    kept. Returns the model bound to the dataset's shape, the history, the split and the data.
+    """
+    data = load_shape_set([dataset])
+    if len(data.shapes) != 1:
+        raise DatasetError(f"fine-tuning needs the data of one shape; {str(dataset)!r} holds {len(data.shapes)}.")
+    rng = np.random.default_rng(np.random.SeedSequence([config.seed, 23]))
+    trajectories = np.unique(data.trajectory)
+    held = set(rng.choice(trajectories, size=max(1, len(trajectories) // 5), replace=False).tolist())
+    is_val = np.array([t in held for t in data.trajectory])
+    train_part = ShapeSet(data.shapes, data.sources, data.shape_index[~is_val], data.trajectory[~is_val],
+                          data.action[~is_val], data.delta[~is_val])
+    val_part = ShapeSet(data.shapes, data.sources, data.shape_index[is_val], data.trajectory[is_val],
+                        data.action[is_val], data.delta[is_val])
+    bound = model.for_shape(data.shapes[0])
+    generator = torch.Generator().manual_seed(int(config.seed))
+    previous_threads = torch.get_num_threads()
+    if config.threads:
+        torch.set_num_threads(config.threads)
+    try:
+        torch.manual_seed(int(config.seed))
+        history = _fit(bound, _tensors(train_part), _tensors(val_part), config, rng, generator, progress)
+    finally:
+        torch.set_num_threads(previous_threads)
+    split = {"validation_trajectories": sorted(int(t) for t in held)}
+    return bound.eval(), history, split, data
