@@ -168,10 +168,20 @@ def _train_command(arch: str, data_file: str | None, train: dict[str, Any]) -> s
 def _body(name: str, arch: str, shape_name: str, model: dict[str, Any], metrics: dict[str, Any],
           dataset: dict[str, Any], split: dict[str, Any], train: dict[str, Any], data_file: str | None) -> str:
     shape = model.get("shape_info") or {}
+    lines = _use_section(name, arch, shape_name, model, shape)
+    if dataset:
+        lines += _data_section(arch, dataset, split, train, data_file)
+    if metrics:
+        lines += _metrics_section(metrics, shape)
+    lines += _closing_sections(shape_name, dataset)
+    return "\n".join(lines)
+
+
+def _use_section(name: str, arch: str, shape_name: str, model: dict[str, Any], shape: dict[str, Any]) -> list[str]:
+    """The title, what the model does, and how to load it."""
     radius = shape.get("pusher_radius")
     rod_mm = f"{2000 * radius:.0f} mm" if isinstance(radius, (int, float)) else "thin"
-    friction = (dataset.get("sim_config") or {}).get("friction_model", "?")
-    lines = [
+    return [
         f"# {name}: pushing dynamics of the {shape_name} shape",
         "",
         f"A `{arch}` dynamics model ({model.get('n_parameters', '?')} parameters) trained with pushctl: given "
@@ -193,45 +203,57 @@ def _body(name: str, arch: str, shape_name: str, model: dict[str, Any], metrics:
         "perimeter table differs from the one this model was trained with.",
         "",
     ]
-    if dataset:
-        lines += [
-            "## Training data",
-            "",
-            "| | |",
-            "|---|---|",
-            f"| file | `{data_file}` (pushdata schema {dataset.get('schema_version', '?')}) |",
-            f"| SHA-256 | `{dataset.get('sha256', '?')}` |",
-            f"| size | {dataset.get('n_trajectories', '?')} trajectories, {dataset.get('n_transitions', '?')} "
-            f"transitions, collection seed {dataset.get('seed', '?')} |",
-            f"| split | {split.get('n_train_trajectories', '?')} trajectories for training, "
-            f"{len(split.get('validation_trajectories', []))} held out (split seed {split.get('seed', '?')}) |",
-            "",
-            "Train it again with",
-            "```",
-            _train_command(arch, data_file, train),
-            "```",
-            "",
-        ]
-    if metrics:
-        best, final = _mm(metrics.get("best_val_loss_m")), _mm(metrics.get("final_val_loss_m"))
-        lines += [
-            "## Metrics",
-            "",
-            f"Mean distance between the shape's {shape.get('n_cloud', '?')} cloud points at the predicted and the "
-            "simulated pose, one push "
-            "ahead, on the held-out trajectories (the loss (3) of the paper, in mm per point):",
-            "",
-            "| | |",
-            "|---|---|",
-            f"| best epoch ({metrics.get('best_epoch', '?')}), kept | {_fmt(best)} mm |",
-            f"| final epoch ({metrics.get('epochs_run', '?')}) | {_fmt(final)} mm |",
-            f"| training time | {_fmt(metrics.get('train_time_s'), 1)} s |",
-            "",
-            "The validation split also chose the kept epoch, so the first number is slightly optimistic. "
-            "`pushctl zoo eval` reports rollout and rotation errors too.",
-            "",
-        ]
-    lines += [
+
+
+def _data_section(arch: str, dataset: dict[str, Any], split: dict[str, Any], train: dict[str, Any],
+                  data_file: str | None) -> list[str]:
+    """The training data (file, SHA-256, size, split) and the command that trains the model again."""
+    return [
+        "## Training data",
+        "",
+        "| | |",
+        "|---|---|",
+        f"| file | `{data_file}` (pushdata schema {dataset.get('schema_version', '?')}) |",
+        f"| SHA-256 | `{dataset.get('sha256', '?')}` |",
+        f"| size | {dataset.get('n_trajectories', '?')} trajectories, {dataset.get('n_transitions', '?')} "
+        f"transitions, collection seed {dataset.get('seed', '?')} |",
+        f"| split | {split.get('n_train_trajectories', '?')} trajectories for training, "
+        f"{len(split.get('validation_trajectories', []))} held out (split seed {split.get('seed', '?')}) |",
+        "",
+        "Train it again with",
+        "```",
+        _train_command(arch, data_file, train),
+        "```",
+        "",
+    ]
+
+
+def _metrics_section(metrics: dict[str, Any], shape: dict[str, Any]) -> list[str]:
+    """The held-out point errors of the kept and the final epoch."""
+    best, final = _mm(metrics.get("best_val_loss_m")), _mm(metrics.get("final_val_loss_m"))
+    return [
+        "## Metrics",
+        "",
+        f"Mean distance between the shape's {shape.get('n_cloud', '?')} cloud points at the predicted and the "
+        "simulated pose, one push "
+        "ahead, on the held-out trajectories (the loss (3) of the paper, in mm per point):",
+        "",
+        "| | |",
+        "|---|---|",
+        f"| best epoch ({metrics.get('best_epoch', '?')}), kept | {_fmt(best)} mm |",
+        f"| final epoch ({metrics.get('epochs_run', '?')}) | {_fmt(final)} mm |",
+        f"| training time | {_fmt(metrics.get('train_time_s'), 1)} s |",
+        "",
+        "The validation split also chose the kept epoch, so the first number is slightly optimistic. "
+        "`pushctl zoo eval` reports rollout and rotation errors too.",
+        "",
+    ]
+
+
+def _closing_sections(shape_name: str, dataset: dict[str, Any]) -> list[str]:
+    """Limitations, files and license."""
+    friction = (dataset.get("sim_config") or {}).get("friction_model", "?")
+    return [
         "## Limitations",
         "",
         f"- Only for the {shape_name} shape with its perimeter table (the push point `p` is an index into it).",
@@ -248,7 +270,6 @@ def _body(name: str, arch: str, shape_name: str, model: dict[str, Any], metrics:
         "MIT.",
         "",
     ]
-    return "\n".join(lines)
 
 
 def _fmt(value: Any, decimals: int = 2) -> str:
