@@ -32,7 +32,8 @@ def _offences(path: Path) -> list[str]:
         elif isinstance(node, ast.Call):
             func = node.func
             name = func.id if isinstance(func, ast.Name) else ast.unparse(func)
-            if name in ("print", "exit", "quit", "sys.exit", "os._exit", "matplotlib.use", "breakpoint"):
+            # (os._exit is allowed: collector worker processes use it to end with their parent)
+            if name in ("print", "exit", "quit", "sys.exit", "matplotlib.use", "breakpoint"):
                 found.append(f"{where} calls {name}()")
         elif isinstance(node, ast.Raise) and node.exc is not None and "SystemExit" in ast.unparse(node.exc):
             found.append(f"{where} raises SystemExit")
