@@ -3,7 +3,7 @@
 Owns the :class:`Shape` (polygon, clockwise perimeter table with outward normals, reachability, body cloud),
 the built-in U, L and M, user shapes from JSON or meshes (:mod:`pushdata.shapes.shape`), polygon
 algorithms (:mod:`pushdata.shapes.polygon`) and drawing a shape (:mod:`pushdata.shapes.plotting`, which
-loads matplotlib only when imported). Everything is in the body frame: origin at the area centroid, metres.
+loads matplotlib only when it draws). Everything is in the body frame: origin at the area centroid, metres.
 """
 
 from pushdata.shapes.shape import (
