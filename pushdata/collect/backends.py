@@ -3,11 +3,21 @@
 Both backends yield :class:`~pushdata.format.records.TrajectoryRecord` objects **in the order of the requested
 indices**, and each trajectory is a pure function of ``(shape, sim config, build seed, index)``, so the
 data does not depend on the backend or the number of workers.
+
+Local workers end with the build process, even when it is killed with SIGKILL (:func:`_follow_parent`);
+an unreachable Ray address fails within seconds (:func:`check_ray_address`).
 """
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing as mp
+import os
+import signal
+import socket
+import sys
+import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -20,17 +30,43 @@ from pushdata.shapes.shape import Shape
 from pushdata.sim.config import SimConfig
 from pushdata.sim.simulator import PushSim
 
-__all__ = ["BACKENDS", "run_trajectories", "collect"]
+__all__ = ["BACKENDS", "RAY_CONNECT_TIMEOUT_S", "check_ray_address", "run_trajectories", "collect"]
 
 BACKENDS = ("local", "ray")
 
 _WORKER_SIM: Any = None
+_PR_SET_PDEATHSIG = 1
 
 
-def _init_worker(shape_dict: dict[str, Any], sim_config_dict: dict[str, Any]) -> None:
+def _init_worker(shape_dict: dict[str, Any], sim_config_dict: dict[str, Any], parent: int | None = None) -> None:
     global _WORKER_SIM
 
+    if parent is not None:
+        _follow_parent(parent)
     _WORKER_SIM = PushSim(Shape.from_dict(shape_dict), SimConfig.from_dict(sim_config_dict))
+
+
+def _follow_parent(parent: int) -> None:
+    """Make this worker process end when the build process ``parent`` ends, however it ends (SIGKILL too).
+
+    On Linux the kernel delivers SIGKILL when the parent dies (``prctl(PR_SET_PDEATHSIG)``); everywhere a
+    daemon thread also checks twice a second that the parent is still ours and exits otherwise.
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):  # pragma: no cover - no prctl: the thread below still watches
+            pass
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="pushctl-parent-watch", daemon=True).start()
 
 
 def _worker_collect(job: tuple[int, dict[str, Any]]) -> TrajectoryRecord:
@@ -78,7 +114,7 @@ def _run_local(shape: Shape, config: Any, sim_config: Any, indices: list[int]) -
     jobs = [(index, config.to_dict()) for index in indices]
     try:
         with ProcessPoolExecutor(min(config.workers, len(indices)), mp_context=context, initializer=_init_worker,
-                                 initargs=(shape.to_dict(), sim_config.to_dict())) as pool:
+                                 initargs=(shape.to_dict(), sim_config.to_dict(), os.getpid())) as pool:
             yield from pool.map(_worker_collect, jobs)
     except BrokenProcessPool as exc:  # a worker died (killed, out of memory): say so instead of hanging
         raise SimulationError("worker_died", f"a collection worker process died ({exc}); finished shards are "
@@ -99,7 +135,14 @@ def _run_ray(shape: Shape, config: Any, sim_config: Any, indices: list[int],
         options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "logging_level": "ERROR"}
         if address is None:
             options["num_cpus"] = config.workers
-        ray.init(address=address, **options)
+        else:
+            check_ray_address(address)
+        try:
+            ray.init(address=address, **options)
+        except (ConnectionError, RuntimeError, ValueError, TimeoutError) as exc:
+            raise ConfigError(f"could not connect to Ray at {address!r} ({type(exc).__name__}: "
+                              f"{str(exc).splitlines()[0][:200] if str(exc) else ''}); start the cluster "
+                              "(`ray start --head`) or give its address with --address.") from exc
 
     @ray.remote(num_cpus=1)
     class _SimActor:
@@ -122,6 +165,34 @@ def _run_ray(shape: Shape, config: Any, sim_config: Any, indices: list[int],
             ray.kill(actor)
         if started_here:
             ray.shutdown()
+
+
+RAY_CONNECT_TIMEOUT_S = 3.0
+"""How long :func:`check_ray_address` waits for a Ray head to accept a connection."""
+
+
+def check_ray_address(address: str, timeout: float = RAY_CONNECT_TIMEOUT_S) -> None:
+    """Fail fast, with one line, when a ``host:port`` or ``ray://host:port`` Ray address does not answer.
+
+    Ray itself retries an unreachable address for about two minutes; a TCP connection attempt answers in
+    ``timeout`` seconds. ``"auto"`` and other forms are left to Ray.
+
+    Raises:
+        ConfigError: the address is malformed or nothing accepts connections there.
+    """
+    text = address[len("ray://"):] if address.startswith("ray://") else address
+    if address == "auto" or ("://" in text):
+        return
+    host, sep, port_text = text.rpartition(":")
+    if not sep or not host or not port_text.isdigit() or not 0 < int(port_text) < 65536:
+        raise ConfigError(f"Ray address {address!r} is not 'auto', 'host:port' or 'ray://host:port'.")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port_text)), timeout=timeout):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise ConfigError(f"no Ray cluster answers at {address!r} ({reason}, waited at most {timeout:.0f} s); "
+                          "start one with `ray start --head` or check --address.") from exc
 
 
 def collect(

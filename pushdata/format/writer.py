@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -53,45 +53,79 @@ def write_dataset(
     Returns:
         The path written.
     """
-    path = Path(path)
+    path = _check_target(Path(path), overwrite)
+    states, actions, offsets = _concatenate(trajectories)
+    attrs = _root_attrs(shape, seed=seed, sim_config=sim_config, collect_config=collect_config, command=command,
+                        n_trajectories=len(trajectories), n_transitions=len(actions))
+
+    def fill(f: h5py.File) -> None:
+        f.attrs.update(attrs)
+        _write_shape(f, shape)
+        _write_trajectory_table(f, trajectories, offsets)
+        _write_chunked(f, S.STATES, states)
+        _write_chunked(f, S.ACTIONS, actions)
+        _write_chunked(f, S.CLOUDS, clouds_world(shape.cloud_body, states).astype(np.float32))
+
+    _write_atomically(path, fill)
+    return path
+
+
+def _check_target(path: Path, overwrite: bool) -> Path:
+    """Refuse an existing ``path`` (unless ``overwrite``) or one that is not a plain file; create its folder."""
     if path.exists() and not overwrite:
         raise DatasetError(f"{str(path)!r} already exists; choose another --out or pass --overwrite.")
+    if path.exists() and not path.is_file():
+        raise DatasetError(f"{str(path)!r} exists and is not a regular file; choose another --out.")
     path.parent.mkdir(parents=True, exist_ok=True)
-    states, actions, offsets = _concatenate(trajectories)
+    return path
+
+
+def _root_attrs(shape: Shape, *, seed: int, sim_config: dict[str, Any], collect_config: dict[str, Any],
+                command: str, n_trajectories: int, n_transitions: int) -> dict[str, Any]:
+    """The root attributes (:data:`pushdata.format.schema.ROOT_ATTRS`), in their order."""
+    return {
+        "format": S.FORMAT_NAME,
+        "schema_version": S.SCHEMA_VERSION,
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "package_version": __version__,
+        "seed": int(seed),
+        "command": command,
+        "shape_name": shape.name,
+        "shape": json.dumps(shape.to_dict()),
+        "sim_config": json.dumps(sim_config, sort_keys=True),
+        "collect_config": json.dumps(collect_config, sort_keys=True),
+        "n_trajectories": n_trajectories,
+        "n_transitions": n_transitions,
+    }
+
+
+def _write_shape(f: h5py.File, shape: Shape) -> None:
+    """``/shape``: the polygon and the tables derived from it, with the physical constants as attributes."""
+    group = f.create_group(S.SHAPE_GROUP)
+    group.attrs.update({"thickness": shape.thickness, "mass": shape.mass, "friction": shape.friction})
+    group["polygon_body"] = shape.polygon_body
+    group["perimeter_points_body"] = shape.perimeter_points_body
+    group["perimeter_normals_body"] = shape.perimeter_normals_body
+    group["reachable"] = shape.reachable.astype(np.uint8)
+    group["cloud_body"] = shape.cloud_body
+
+
+def _write_trajectory_table(f: h5py.File, trajectories: Sequence[TrajectoryRecord], offsets: np.ndarray) -> None:
+    """``/trajectories``: state offsets, status, seed and build index of every trajectory."""
+    traj = f.create_group(S.TRAJ_GROUP)
+    traj[S.STATE_OFFSETS] = offsets
+    traj[S.STATUS] = np.array([t.status for t in trajectories], dtype=S.STATUS_DTYPE)
+    traj[S.TRAJ_SEED] = np.array([t.seed for t in trajectories], dtype=np.uint64)
+    traj[S.TRAJ_INDEX] = np.array([t.index for t in trajectories], dtype=np.int64)
+
+
+def _write_atomically(path: Path, fill: Callable[[h5py.File], None]) -> None:
+    """Write a new HDF5 file with ``fill`` under a temporary name beside ``path``, sync it, move it into place."""
     fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
     os.close(fd)
     try:
         with h5py.File(tmp_name, "w") as f:
-            attrs = {
-                "format": S.FORMAT_NAME,
-                "schema_version": S.SCHEMA_VERSION,
-                "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-                "package_version": __version__,
-                "seed": int(seed),
-                "command": command,
-                "shape_name": shape.name,
-                "shape": json.dumps(shape.to_dict()),
-                "sim_config": json.dumps(sim_config, sort_keys=True),
-                "collect_config": json.dumps(collect_config, sort_keys=True),
-                "n_trajectories": len(trajectories),
-                "n_transitions": len(actions),
-            }
-            f.attrs.update(attrs)
-            group = f.create_group(S.SHAPE_GROUP)
-            group.attrs.update({"thickness": shape.thickness, "mass": shape.mass, "friction": shape.friction})
-            group["polygon_body"] = shape.polygon_body
-            group["perimeter_points_body"] = shape.perimeter_points_body
-            group["perimeter_normals_body"] = shape.perimeter_normals_body
-            group["reachable"] = shape.reachable.astype(np.uint8)
-            group["cloud_body"] = shape.cloud_body
-            traj = f.create_group(S.TRAJ_GROUP)
-            traj[S.STATE_OFFSETS] = offsets
-            traj[S.STATUS] = np.array([t.status for t in trajectories], dtype=S.STATUS_DTYPE)
-            traj[S.TRAJ_SEED] = np.array([t.seed for t in trajectories], dtype=np.uint64)
-            traj[S.TRAJ_INDEX] = np.array([t.index for t in trajectories], dtype=np.int64)
-            _write_chunked(f, S.STATES, states)
-            _write_chunked(f, S.ACTIONS, actions)
-            _write_chunked(f, S.CLOUDS, clouds_world(shape.cloud_body, states).astype(np.float32))
+            fill(f)
             f.flush()
         with open(tmp_name, "rb") as handle:
             os.fsync(handle.fileno())
@@ -100,7 +134,6 @@ def write_dataset(
     finally:
         if os.path.exists(tmp_name):
             os.unlink(tmp_name)
-    return path
 
 
 def make_readable(path: str | Path) -> None:
