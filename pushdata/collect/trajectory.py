@@ -53,12 +53,13 @@ class CollectConfig:
     max_redraws: int = 20
 
     def __post_init__(self) -> None:
-        for name, low in (("trajectories", 1), ("steps", 1), ("workers", 1), ("max_redraws", 0)):
+        for name, low, high in (("trajectories", 1, 10_000_000), ("steps", 1, 10_000), ("workers", 1, 1024),
+                                ("max_redraws", 0, 10_000)):
             value = getattr(self, name)
-            if not isinstance(value, (int, np.integer)) or value < low:
-                raise ConfigError(f"{name} must be an integer >= {low}, got {value!r}.")
-        if not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
-            raise ConfigError(f"seed must be a non-negative integer, got {self.seed!r}.")
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not low <= value <= high:
+                raise ConfigError(f"{name} must be an integer in [{low}, {high}], got {value!r}.")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or not 0 <= self.seed < 2**63:
+            raise ConfigError(f"seed must be an integer in [0, 2**63 - 1], got {self.seed!r}.")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict (stored in the dataset as ``collect_config``)."""

@@ -85,7 +85,7 @@ def test_upgrade_old_file(one_error_line: ErrorLine, write_v0_file) -> None:
 
 def test_bad_option_values_exit_non_zero(one_error_line: ErrorLine) -> None:
     result = runner.invoke(app, ["dataset", "build", "--shape", "U", "--trajectories", "0"])
-    assert "trajectories must be an integer >= 1" in one_error_line(result)
+    assert "trajectories must be an integer in [1, 10000000]" in one_error_line(result)
 
 
 def test_build_several_shapes_in_one_call_with_a_shapes_folder() -> None:
