@@ -3,7 +3,8 @@
 Subpackages, one job each:
 
 - :mod:`pushdata.shapes`: the :class:`Shape` and polygon geometry (what is pushed).
-- :mod:`pushdata.sim`: :class:`PushSim`, the Panda pushing simulator, and its :class:`SimConfig`.
+- :mod:`pushdata.sim`: :class:`PushSim`, the Panda pushing simulator, its :class:`SimConfig`, and
+  :class:`PushEnv`, the simulator as a Gymnasium environment (``gymnasium.make("pushctl/Push-v0")``).
 - :mod:`pushdata.format`: the dataset file format, readers (:func:`load`), writer, validation, shards.
 - :mod:`pushdata.collect`: seeded, resumable dataset builds on local workers or Ray.
 - :mod:`pushdata.tasks`: :class:`Task` files (start, goal, :class:`Box` obstacles, budget) and their registry.
@@ -27,10 +28,14 @@ from pushdata.errors import (
 from pushdata.format import Dataset, DatasetLike, ShardedDataset, load, merge_datasets
 from pushdata.shapes import Shape, get_shape, list_shapes
 from pushdata.sim.config import ActionBounds, SimConfig
+from pushdata.sim.registration import ENV_ID, register_envs
 from pushdata.sim.scene import Box, Workspace
 from pushdata.tasks import Task, get_task, list_tasks, load_task, register_task, save_task
 
+register_envs()  # gymnasium.make("pushctl/Push-v0", shape=..., task=...); loads no PyBullet
+
 _LAZY = {
+    "PushEnv": "pushdata.sim.env",
     "PushSim": "pushdata.sim.simulator",
     "PushResult": "pushdata.sim.simulator",
     "CollectConfig": "pushdata.collect.trajectory",
@@ -56,6 +61,8 @@ __all__ = [
     "Dataset",
     "DatasetError",
     "DatasetLike",
+    "ENV_ID",
+    "PushEnv",
     "PushResult",
     "PushSim",
     "PushctlError",
