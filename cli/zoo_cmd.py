@@ -58,7 +58,8 @@ def train_command(
     out: Path = typer.Option(None, "--out", "-o", help="Checkpoint folder (default: checkpoints/<model>-<shape>)."),
     epochs: int = typer.Option(None, help="Epochs (default: the model's, 200 for deep)."),
     batch_size: int = typer.Option(64),
-    lr: float = typer.Option(1e-3, help="Initial Adam learning rate (lowered on plateau)."),
+    lr: float = typer.Option(None, help="Initial Adam learning rate (default: the model's, 1e-3 for deep, 3e-3 "
+                             "for geo)."),
     val_fraction: float = typer.Option(0.2, help="Fraction of trajectories held out for validation."),
     split_seed: int = typer.Option(0, help="Seed of the train/validation split."),
     seed: int = typer.Option(0, help="Seed of initialisation, batch order and dropout."),

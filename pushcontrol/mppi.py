@@ -23,8 +23,15 @@ Integer dimensions (the push point ``p``) are handled by a strategy from :mod:`p
 (``"round"``: the paper's rounding; ``"categorical"``: per-step categorical distributions). Whatever the
 strategy, the dynamics and cost only ever see integer values inside the bounds and the allowed mask.
 
-The constructor decides every option once (strategy, terminal cost, nominal sample), so :meth:`MPPI.command`
-runs the same straight-line tensor code every call. All randomness comes from the controller's own
+**Invariant dynamics** (the fast path). When ``dynamics`` declares ``invariant = True`` and has a method
+``displacement(action (N, A)) -> (N, 3)`` (e.g. :class:`pushmodels.geo.GeoMLP`), the state is a planar pose
+``[x, y, theta]`` and each step's outcome is ``compose(x_t, displacement(u_t))`` with a displacement that does
+not depend on ``x_t``. The rollout then predicts all ``K x T`` displacements in **one** batched call and
+composes them along the horizon with cumulative sums (:func:`compose_horizon`) instead of ``T`` sequential
+dynamics calls; the costs are the same. ``MPPI(..., invariant=False)`` forces the sequential rollout.
+
+The constructor decides every option once (strategy, terminal cost, nominal sample, rollout), so
+:meth:`MPPI.command` runs the same straight-line tensor code every call. All randomness comes from the controller's own
 ``torch.Generator`` seeded by ``MPPIConfig.seed``; the global RNG is never touched.
 """
 
@@ -37,13 +44,15 @@ from typing import Any
 import numpy as np
 import torch
 
-from pushcontrol.action_space import ActionSpace
+from pushcontrol.action_space import ActionSpace, nearest_allowed
 from pushcontrol.discrete import CategoricalStrategy, RoundStrategy
 from pushdata.config import check_config_keys
 from pushdata.errors import ConfigError
 from pushmodels.devices import resolve_device
+from pushmodels.planar import wrap_angle
 
-__all__ = ["MPPIConfig", "MPPI", "Dynamics", "RunningCost", "TerminalCost", "DISCRETE_STRATEGIES"]
+__all__ = ["MPPIConfig", "MPPI", "Dynamics", "RunningCost", "TerminalCost", "DISCRETE_STRATEGIES",
+           "compose_horizon"]
 
 Dynamics = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
 """``(state (K, S), action (K, A)) -> next_state (K, S)``."""
@@ -145,6 +154,9 @@ class MPPI:
         space: action bounds and integer dimensions, ``A = space.dim``.
         config: hyper-parameters; ``len(config.noise_sigma)`` must equal ``A``.
         terminal_cost: optional ``(state (K, S)) -> (K,)`` added for the last predicted state.
+        invariant: ``None`` (default): use the batched rollout when ``dynamics`` declares ``invariant = True``
+            and has ``displacement``; ``False``: always the sequential rollout; ``True``: require the batched
+            one (:class:`ConfigError` if ``dynamics`` does not offer it).
 
     Example:
         >>> import torch
@@ -164,6 +176,8 @@ class MPPI:
         space: ActionSpace,
         config: MPPIConfig,
         terminal_cost: TerminalCost | None = None,
+        *,
+        invariant: bool | None = None,
     ) -> None:
         if len(config.noise_sigma) != space.dim:
             raise ConfigError(
@@ -177,6 +191,11 @@ class MPPI:
         self.device = torch.device(config.device)
         self.dtype = _DTYPES[config.dtype]
         self._dynamics = dynamics
+        self._displacement = _displacement_of(dynamics) if invariant is not False else None
+        if invariant and self._displacement is None:
+            raise ConfigError(f"MPPI(invariant=True) needs dynamics with invariant = True and a displacement(action) "
+                              f"method; {type(dynamics).__name__} has none. Leave invariant unset.")
+        self._rollout = self._rollout_invariant if self._displacement is not None else self._rollout_sequential
         self._cost = cost
         self._terminal: TerminalCost = terminal_cost if terminal_cost is not None else self._zero_cost
         self._K, self._T, self._A = int(config.num_samples), int(config.horizon), space.dim
@@ -208,6 +227,11 @@ class MPPI:
         """``(K, T, A)`` executable action sequences of the last command (what the dynamics saw)."""
 
     # ------------------------------------------------------------------ public API
+    @property
+    def invariant_rollout(self) -> bool:
+        """Whether :meth:`command` predicts the whole horizon in one batched call (see the module docstring)."""
+        return self._displacement is not None
+
     @property
     def nominal(self) -> torch.Tensor:
         """``(T, A)`` the current plan as executable actions (integer dims are allowed integers)."""
@@ -254,8 +278,8 @@ class MPPI:
         return float(1.0 / (self.last_weights**2).sum())
 
     # ------------------------------------------------------------------ internals
-    def _rollout(self, x0: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
-        """Total cost ``(K,)`` of the action sequences ``(K, T, A)`` from ``x0`` ``(1, S)``."""
+    def _rollout_sequential(self, x0: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+        """Total cost ``(K,)`` of the action sequences ``(K, T, A)`` from ``x0`` ``(1, S)``: T dynamics calls."""
         state = x0.expand(self._K, -1)
         total = torch.zeros(self._K, dtype=self.dtype, device=self.device)
         for t in range(self._T):
@@ -263,6 +287,20 @@ class MPPI:
             state = self._dynamics(state, action)
             total = total + self._cost(state, action, t)
         total = total + self._terminal(state)
+        return torch.nan_to_num(total, nan=_BAD_COST, posinf=_BAD_COST, neginf=_BAD_COST)
+
+    def _rollout_invariant(self, x0: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+        """Total cost ``(K,)`` as :meth:`_rollout_sequential`, with one displacement call for all K x T pushes."""
+        displacement = self._displacement
+        if displacement is None:  # not reached: the constructor picks this rollout only with a displacement
+            return self._rollout_sequential(x0, actions)
+        by_step = actions.transpose(0, 1)  # (T, K, A) view: row t * K + k is action t of sample k
+        delta = displacement(by_step.reshape(self._T * self._K, self._A)).reshape(self._T, self._K, 3)
+        states = compose_horizon(x0.expand(self._K, -1), delta.to(self.dtype))  # (T, K, 3)
+        total = torch.zeros(self._K, dtype=self.dtype, device=self.device)
+        for t in range(self._T):
+            total = total + self._cost(states[t], by_step[t], t)
+        total = total + self._terminal(states[-1])
         return torch.nan_to_num(total, nan=_BAD_COST, posinf=_BAD_COST, neginf=_BAD_COST)
 
     def _shift(self) -> None:
@@ -273,10 +311,36 @@ class MPPI:
         return torch.zeros(state.shape[0], dtype=self.dtype, device=self.device)
 
 
+def compose_horizon(start: torch.Tensor, delta: torch.Tensor) -> torch.Tensor:
+    """Planar poses along a horizon: ``x_t+1 = compose(x_t, delta_t)`` for all steps at once.
+
+    Args:
+        start: ``(K, 3)`` world poses ``[x, y, theta]`` (m, m, rad) before the first step.
+        delta: ``(T, K, 3)`` body-frame displacements ``[dx_body, dy_body, dtheta]`` of each step.
+
+    Returns:
+        ``(T, K, 3)`` the pose after each step, theta wrapped to ``(-pi, pi]``. Equal, up to float rounding, to
+        applying :func:`pushmodels.planar.compose` T times: the heading before step t is ``theta_0`` plus the
+        sum of the earlier ``dtheta``, and the positions are cumulative sums of the rotated displacements.
+    """
+    theta_after = start[:, 2] + torch.cumsum(delta[..., 2], dim=0)  # (T, K), not wrapped
+    theta_before = torch.cat([start[None, :, 2], theta_after[:-1]], dim=0)
+    cos, sin = torch.cos(theta_before), torch.sin(theta_before)
+    x = start[:, 0] + torch.cumsum(cos * delta[..., 0] - sin * delta[..., 1], dim=0)
+    y = start[:, 1] + torch.cumsum(sin * delta[..., 0] + cos * delta[..., 1], dim=0)
+    return torch.stack([x, y, wrap_angle(theta_after)], dim=-1)
+
+
+def _displacement_of(dynamics: Any) -> Callable[[torch.Tensor], torch.Tensor] | None:
+    """``dynamics.displacement`` when ``dynamics`` declares ``invariant = True``, else ``None``."""
+    method = getattr(dynamics, "displacement", None)
+    return method if getattr(dynamics, "invariant", False) is True and callable(method) else None
+
+
 def _middle(space: ActionSpace) -> list[float]:
     """Middle of the bounds, integer dimensions rounded down to an allowed value."""
     middle = [0.5 * (lo + hi) for lo, hi in zip(space.low, space.high)]
     for d in space.discrete:
-        allowed = np.flatnonzero(space.allowed_mask(d)) + space.low[d]
-        middle[d] = float(allowed[np.argmin(np.abs(allowed - np.floor(middle[d])))])
+        offset = int(np.floor(middle[d]) - space.low[d])
+        middle[d] = float(nearest_allowed(offset, space.allowed_mask(d), d in space.circular) + space.low[d])
     return middle

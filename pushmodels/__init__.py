@@ -14,6 +14,7 @@ See :mod:`pushmodels.base` for the output mapping, :mod:`pushmodels.features` fo
 :mod:`pushmodels.loss` for the loss and :mod:`pushmodels.checkpoint` for the file format.
 """
 
+from pushmodels import geo as _geo  # noqa: F401  (registers "geo")
 from pushmodels import mlp as _mlp  # noqa: F401  (registers "baseline" and "deep")
 from pushmodels._factory import create, describe_models
 from pushmodels._registry import get_model_entry, is_model, list_models, register_model

@@ -25,23 +25,33 @@ class ModelEntry:
         builder: ``builder(shape, **config) -> DynamicsModel``, usually the model class itself.
         default_epochs: training epochs used when :class:`~pushmodels.config.TrainConfig` leaves them unset.
         summary: first line of the builder's docstring.
+        default_schedule: learning-rate schedule used when :class:`~pushmodels.config.TrainConfig` leaves it
+            unset (``"plateau"`` or ``"onecycle"``).
+        default_lr: (initial or peak) learning rate used when the :class:`~pushmodels.config.TrainConfig`
+            leaves it unset.
     """
 
     name: str
     builder: Callable[..., Any]
     default_epochs: int
     summary: str
+    default_schedule: str = "plateau"
+    default_lr: float = 1e-3
 
 
 _MODELS: dict[str, ModelEntry] = {}
 
 
-def register_model(name: str, *, default_epochs: int = 200) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+def register_model(
+    name: str, *, default_epochs: int = 200, default_schedule: str = "plateau", default_lr: float = 1e-3
+) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """Class/function decorator registering a model builder under ``name``.
 
     Args:
         name: the registry name; registering a name twice raises :class:`ConfigError`.
         default_epochs: the number of training epochs that suits this model.
+        default_schedule: the learning-rate schedule that suits it (see :class:`~pushmodels.config.TrainConfig`).
+        default_lr: the learning rate that suits it under that schedule.
     """
 
     def decorator(builder: Callable[..., Any]) -> Callable[..., Any]:
@@ -49,7 +59,8 @@ def register_model(name: str, *, default_epochs: int = 200) -> Callable[[Callabl
             raise ConfigError(f"model {name!r} is already registered (by {_MODELS[name].builder!r}); "
                               "choose another name.")
         doc = (builder.__doc__ or "").strip().splitlines()
-        _MODELS[name] = ModelEntry(name, builder, int(default_epochs), doc[0] if doc else "")
+        _MODELS[name] = ModelEntry(name, builder, int(default_epochs), doc[0] if doc else "", str(default_schedule),
+                                   float(default_lr))
         if isinstance(builder, type):
             builder.model_name = name  # type: ignore[attr-defined]
         return builder

@@ -84,6 +84,9 @@ class DynamicsModel(nn.Module):
     """
 
     model_name: ClassVar[str] = ""
+    invariant: ClassVar[bool] = False
+    """Whether the prediction is ``compose(x_t, displacement(u_t))`` with a displacement that depends on the
+    action only (no world pose): then :meth:`displacement` exists and planners may batch it over a horizon."""
     perimeter_points_body: torch.Tensor
     cloud_body: torch.Tensor
     input_mean: torch.Tensor
@@ -148,6 +151,15 @@ class DynamicsModel(nn.Module):
         state, action = state.to(dtype), action.to(dtype)
         features, p = self.features(state, action, point_index)
         return self.network(features, p) * self.output_std + self.output_mean
+
+    def displacement(self, action: torch.Tensor, point_index: torch.Tensor | None = None) -> torch.Tensor:
+        """Body-frame displacement ``(B, 3)`` from actions ``(B, 3)`` alone; only for :attr:`invariant` models.
+
+        Raises:
+            ConfigError: the model reads the world pose (``invariant`` is false); call it with states.
+        """
+        raise ConfigError(f"model {self.model_name!r} is not SE(2)-invariant (its prediction depends on the world "
+                          "pose); use model(state, action) or predict_delta(state, action).")
 
     def forward(
         self, state: torch.Tensor, action: torch.Tensor, point_index: torch.Tensor | None = None

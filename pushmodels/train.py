@@ -129,17 +129,43 @@ def _point_errors(model: DynamicsModel, data: _Tensors, index: torch.Tensor | No
     return point_errors(delta, target, model.cloud_body)
 
 
-def _optimizer(model: DynamicsModel, config: TrainConfig) -> tuple[torch.optim.Optimizer, Any]:
-    """Adam with decoupled weight decay, and ReduceLROnPlateau on the validation loss."""
-    optimizer = torch.optim.Adam(model.parameters(), lr=config.lr, weight_decay=config.weight_decay,
+class _Schedule:
+    """The learning-rate schedule of ``config`` (:data:`pushmodels.config.SCHEDULES`), decided once.
+
+    ``"plateau"``: ReduceLROnPlateau on the validation loss, stepped per epoch; ``"onecycle"``: OneCycleLR up
+    to the learning rate over the first 5 % of ``total_steps`` batches, then cosine annealing, stepped per batch.
+    """
+
+    def __init__(self, optimizer: torch.optim.Optimizer, config: TrainConfig, total_steps: int) -> None:
+        if config.resolved_schedule() == "onecycle":
+            cycle = torch.optim.lr_scheduler.OneCycleLR(optimizer, max_lr=config.resolved_lr(),
+                                                        total_steps=max(1, total_steps), pct_start=0.05)
+            self.after_batch: Callable[[], Any] = cycle.step
+            self.after_epoch: Callable[[float], Any] = _ignore_loss
+        else:
+            plateau = torch.optim.lr_scheduler.ReduceLROnPlateau(
+                optimizer, mode="min", factor=config.lr_factor, patience=config.lr_patience, min_lr=config.min_lr
+            )
+            self.after_batch, self.after_epoch = _nothing, plateau.step
+
+
+def _nothing() -> None:
+    return None
+
+
+def _ignore_loss(val_loss: float) -> None:
+    del val_loss
+
+
+def _optimizer(model: DynamicsModel, config: TrainConfig, total_steps: int) -> tuple[torch.optim.Optimizer, _Schedule]:
+    """Adam with decoupled weight decay, and the learning-rate schedule over ``total_steps`` batches."""
+    optimizer = torch.optim.Adam(model.parameters(), lr=config.resolved_lr(), weight_decay=config.weight_decay,
                                  decoupled_weight_decay=True)
-    scheduler = torch.optim.lr_scheduler.ReduceLROnPlateau(
-        optimizer, mode="min", factor=config.lr_factor, patience=config.lr_patience, min_lr=config.min_lr
-    )
-    return optimizer, scheduler
+    return optimizer, _Schedule(optimizer, config, total_steps)
 
 
-def _train_epoch(model: DynamicsModel, data: _Tensors, sizes: list[int], optimizer: torch.optim.Optimizer) -> float:
+def _train_epoch(model: DynamicsModel, data: _Tensors, sizes: list[int], optimizer: torch.optim.Optimizer,
+                 schedule: _Schedule) -> float:
     """One pass over ``data`` in a seeded random order, in training mode; returns the mean loss (m)."""
     model.train()
     order = torch.randperm(len(data)).to(model.device)
@@ -149,6 +175,7 @@ def _train_epoch(model: DynamicsModel, data: _Tensors, sizes: list[int], optimiz
         optimizer.zero_grad(set_to_none=True)
         errors.mean().backward()
         optimizer.step()
+        schedule.after_batch()
         total += errors.detach().sum()
     return float(total) / len(data)
 
@@ -190,9 +217,10 @@ def fit(
     """Train ``model`` in place on in-memory transitions (no files); returns the per-epoch history.
 
     Sets the model's normalisation from ``train_arrays``, minimises the pose loss (mean point distance
-    in the body frame of ``x_t``, equal to the world-frame loss (3)) with Adam and ReduceLROnPlateau on the
-    validation loss, optionally stops early, and ends in eval mode with the best weights when
-    ``config.restore_best``. Call it inside :func:`seeded` for reproducible results (``train`` does).
+    in the body frame of ``x_t``, equal to the world-frame loss (3)) with Adam and the schedule of
+    ``config`` (ReduceLROnPlateau on the validation loss, or one-cycle), optionally stops early, and ends in
+    eval mode with the best weights when ``config.restore_best``. Call it inside :func:`seeded` for
+    reproducible results (``train`` does).
     """
     if len(train_arrays) < 2 or len(val_arrays) < 1:
         raise ConfigError(f"need at least 2 training and 1 validation transitions, got {len(train_arrays)} "
@@ -200,16 +228,16 @@ def fit(
     model.fit_normalization(*(torch.from_numpy(a) for a in (train_arrays.state, train_arrays.action,
                                                               train_arrays.next_state)))
     train_data, val_data = _tensors(model, train_arrays, model.device), _tensors(model, val_arrays, model.device)
-    optimizer, scheduler = _optimizer(model, config)
     epochs, sizes = config.resolved_epochs(), _batch_sizes(len(train_data), config.batch_size)
+    optimizer, schedule = _optimizer(model, config, epochs * len(sizes))
     history: list[EpochStats] = []
     best = _Best(keep_weights=config.restore_best)
     start = time.perf_counter()
     for epoch in range(1, epochs + 1):
         tic = time.perf_counter()
-        train_loss = _train_epoch(model, train_data, sizes, optimizer)
+        train_loss = _train_epoch(model, train_data, sizes, optimizer, schedule)
         val_loss = _validation_loss(model, val_data)
-        scheduler.step(val_loss)
+        schedule.after_epoch(val_loss)
         best.update(model, val_loss, epoch)
         now = time.perf_counter()
         stats = EpochStats(epoch, epochs, train_loss, val_loss, best.loss, best.epoch,
@@ -316,7 +344,8 @@ def train(
         model = create(config.model, dataset.shape, device=device, **config.model_config)
         history = fit(model, split.train, split.val, config, callback=callback)
     metrics = _metrics(history, model, config)
-    meta = checkpoint_meta(model, train=config.to_dict(), dataset=dataset_info(dataset, out_dir),
+    resolved = dict(config.to_dict(), lr=config.resolved_lr(), schedule=config.resolved_schedule())
+    meta = checkpoint_meta(model, train=resolved, dataset=dataset_info(dataset, out_dir),
                            split=split.record(config), metrics=metrics)
     title = f"{config.model} on {dataset.shape.name} ({len(split.train)} training transitions)"
     files = {

@@ -29,7 +29,7 @@ def _batch(n: int, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 def test_list_models_and_pattern() -> None:
-    assert pushmodels.list_models() == ["baseline", "deep"]
+    assert {"baseline", "deep", "geo"} <= set(pushmodels.list_models())
     assert pushmodels.list_models("d*") == ["deep"]
     assert pushmodels.list_models("*line") == ["baseline"]
     assert pushmodels.list_models("nothing*") == []
@@ -37,7 +37,7 @@ def test_list_models_and_pattern() -> None:
 
 def test_describe_models() -> None:
     records = {r["name"]: r for r in pushmodels.describe_models()}
-    assert set(records) == {"baseline", "deep"}
+    assert {"baseline", "deep", "geo"} <= set(records)
     assert records["baseline"]["n_parameters"] == 56 * 200 + 200 + 200 * 200 + 200 + 200 * 3 + 3
     assert records["deep"]["default_epochs"] == 200 and records["baseline"]["default_epochs"] == 100
     assert records["deep"]["summary"].startswith("The paper's deeper")
@@ -86,7 +86,7 @@ def test_every_model_predicts_batched_next_states(name: str, shape_u) -> None:
     assert torch.allclose(model.predict_delta(state, action), model.network(*model.features(state, action)))
 
 
-@pytest.mark.parametrize("name", pushmodels.list_models())
+@pytest.mark.parametrize("name", ["baseline", "deep"])  # the paper-layout models (geo reads no such row)
 def test_first_layer_equals_the_dense_layer_on_the_paper_input(name: str, shape_u) -> None:
     model = pushmodels.create(name, shape_u)
     model.input_mean.fill_(0.0)

@@ -53,7 +53,8 @@ def test_checkpoint_folder_contents(trained: dict[str, TrainResult], medium_data
     np.testing.assert_allclose(meta["perimeter_points_body"], dataset.shape.perimeter_points_body)
     assert meta["dataset"]["sha256"] == dataset.sha256 and meta["dataset"]["schema_version"] == "1.0.0"
     assert meta["split"]["seed"] == 0 and meta["split"]["validation_trajectories"] == result.validation_trajectories
-    assert TrainConfig.from_dict(meta["train"]) == TrainConfig(model="deep", epochs=60, batch_size=32, lr=3e-3, seed=1)
+    assert TrainConfig.from_dict(meta["train"]) == TrainConfig(model="deep", epochs=60, batch_size=32, lr=3e-3, seed=1,
+                                                               schedule="plateau")  # resolved: the model's default
     assert set(meta["normalization"]) == {"input_mean", "input_std", "output_mean", "output_std"}
     assert meta["package_version"] == pushdata.__version__
     assert meta["metrics"]["epochs_run"] == len(result.history)
