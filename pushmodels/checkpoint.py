@@ -67,6 +67,12 @@ CONFIG_FILE = "config.json"
 HISTORY_FILE = "history.csv"
 LOSS_PLOT_FILE = "loss.png"
 _TABLE_ATOL = 1e-9
+MAX_CONFIG_BYTES = 64_000_000
+"""Largest ``config.json`` read (the zoo's are about 100 kB)."""
+MAX_HEADER_BYTES = 1_000_000
+"""Largest safetensors header read (names, dtypes and shapes of the tensors; a few kB for the zoo)."""
+MAX_CONFIG_INT = 100_000
+"""Largest integer accepted in a checkpoint's architecture options (layer widths and the like)."""
 
 
 @dataclass(frozen=True)
@@ -222,7 +228,11 @@ def load_checkpoint(
         )
     model_info = meta["model"]
     try:
-        model = build_model(str(model_info["name"]), shape, **dict(model_info.get("config") or {}))
+        options = model_info.get("config") or {}
+        if not isinstance(options, dict):
+            raise ConfigError(f"'model.config' must be an object, got {type(options).__name__}")
+        _check_sizes(options)
+        model = build_model(str(model_info["name"]), shape, **options)
     except (ConfigError, TypeError, ValueError) as exc:
         raise CheckpointError(f"checkpoint {str(folder)!r}: cannot build its model ({exc}).") from exc
     _load_weights(folder, meta, model)
@@ -250,10 +260,14 @@ def _read_meta(folder: Path) -> dict[str, Any]:
     if not config.is_file():
         raise CheckpointError(f"checkpoint {str(folder)!r} has no {CONFIG_FILE}; it is incomplete (training was "
                               "interrupted?) or not a checkpoint folder.")
+    if config.stat().st_size > MAX_CONFIG_BYTES:
+        raise CheckpointError(f"checkpoint {str(folder)!r}: {CONFIG_FILE} is {config.stat().st_size / 1e6:.0f} MB, "
+                              f"more than the limit of {MAX_CONFIG_BYTES / 1e6:.0f} MB.")
     try:
         meta = json.loads(config.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise CheckpointError(f"checkpoint {str(folder)!r}: {CONFIG_FILE} is not valid JSON ({exc}).") from exc
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
+        raise CheckpointError(f"checkpoint {str(folder)!r}: {CONFIG_FILE} is not valid JSON "
+                              f"({type(exc).__name__}: {exc}).") from exc
     if not isinstance(meta, dict) or meta.get("format") != CHECKPOINT_FORMAT:
         found = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
         raise CheckpointError(f"checkpoint {str(folder)!r}: {CONFIG_FILE} is not a pushmodels checkpoint "
@@ -302,6 +316,8 @@ def _load_weights(folder: Path, meta: dict[str, Any], model: DynamicsModel) -> N
     weights_path = folder / WEIGHTS_FILE
     if not weights_path.is_file():
         raise CheckpointError(f"checkpoint {str(folder)!r} has no {WEIGHTS_FILE}; the folder is incomplete.")
+    expected = model.state_dict()
+    _check_weights_header(folder, weights_path, expected)  # sizes and dtypes, before the bytes are read
     data = weights_path.read_bytes()
     try:
         tensors = safetensors.torch.load(data)
@@ -311,17 +327,72 @@ def _load_weights(folder: Path, meta: dict[str, Any], model: DynamicsModel) -> N
     if hashlib.sha256(data).hexdigest() != meta["weights_sha256"]:
         raise CheckpointError(f"checkpoint {str(folder)!r}: {WEIGHTS_FILE} does not match {CONFIG_FILE} "
                               "(SHA-256 differs); the weights were replaced or damaged.")
-    expected = model.state_dict()
     missing, unexpected = sorted(set(expected) - set(tensors)), sorted(set(tensors) - set(expected))
     bad = [k for k in expected if k in tensors and tuple(tensors[k].shape) != tuple(expected[k].shape)]
     if missing or unexpected or bad:
         raise CheckpointError(f"checkpoint {str(folder)!r}: weights do not fit model {model.model_name!r} "
                               f"(missing {missing[:3]}, unexpected {unexpected[:3]}, wrong size {bad[:3]}).")
+    not_finite = [k for k, v in tensors.items() if v.is_floating_point() and not bool(torch.isfinite(v).all())]
+    if not_finite:
+        raise CheckpointError(f"checkpoint {str(folder)!r}: {WEIGHTS_FILE} holds NaN or infinite values in "
+                              f"{not_finite[:3]}; the training diverged or the file was damaged. Retrain it.")
+    flat = [k for k in ("input_std", "output_std") if k in tensors and bool((tensors[k] <= 0).any())]
+    if flat:
+        raise CheckpointError(f"checkpoint {str(folder)!r}: its normalisation {flat} has a zero or negative "
+                              "standard deviation, so predictions would divide by zero. Retrain it.")
     model.load_state_dict(tensors, strict=True)
     stored = model.perimeter_points_body.double().cpu().numpy()
     if not np.allclose(stored, model.shape.perimeter_points_body, atol=1e-6):
         raise CheckpointError(f"checkpoint {str(folder)!r}: the perimeter table in {WEIGHTS_FILE} differs from "
                               f"the one in {CONFIG_FILE}.")
+
+
+_DTYPE_NAMES = {torch.float32: "F32", torch.float64: "F64", torch.float16: "F16", torch.bfloat16: "BF16",
+                torch.int64: "I64", torch.int32: "I32", torch.uint8: "U8", torch.bool: "BOOL"}
+_READABLE_DTYPES = {"F32": "float32", "F64": "float64", "F16": "float16", "BF16": "bfloat16"}
+
+
+def _check_sizes(options: dict[str, Any]) -> None:
+    """Refuse architecture options holding integers beyond :data:`MAX_CONFIG_INT` (before any allocation)."""
+    values = [v for v in options.values() if not isinstance(v, (list, tuple))]
+    values += [x for v in options.values() if isinstance(v, (list, tuple)) for x in v]
+    for value in values:
+        if isinstance(value, int) and not isinstance(value, bool) and abs(value) > MAX_CONFIG_INT:
+            raise ConfigError(f"architecture option {value} is beyond the limit of {MAX_CONFIG_INT}")
+
+
+def _check_weights_header(folder: Path, path: Path, expected: dict[str, torch.Tensor]) -> None:
+    """Read only the safetensors header and check it against the model: file size, header size, dtypes.
+
+    The file must be exactly the header plus the model's tensors; a 30 GB (sparse) file is refused without
+    reading it, and weights in another precision get a message that says so.
+    """
+    size = path.stat().st_size
+    data_bytes = sum(t.numel() * t.element_size() for t in expected.values())
+    where = f"checkpoint {str(folder)!r}: {WEIGHTS_FILE}"
+    with open(path, "rb") as handle:
+        head = handle.read(8)
+        header_len = int.from_bytes(head, "little") if len(head) == 8 else -1
+        if not 0 < header_len <= MAX_HEADER_BYTES or size > 8 + header_len + data_bytes:
+            raise CheckpointError(f"{where} is truncated or corrupt: {size} bytes with a {header_len}-byte header, "
+                                  f"but the model's weights take {data_bytes} bytes and headers are limited to "
+                                  f"{MAX_HEADER_BYTES} bytes (nothing was read).")
+        try:
+            header = json.loads(handle.read(header_len))
+        except (ValueError, RecursionError) as exc:
+            raise CheckpointError(f"{where} is truncated or corrupt (unreadable header, {type(exc).__name__}).") \
+                from exc
+    if not isinstance(header, dict):
+        raise CheckpointError(f"{where} is truncated or corrupt (its header is not a JSON object).")
+    for name, tensor in expected.items():
+        entry = header.get(name)
+        want = _DTYPE_NAMES.get(tensor.dtype)
+        if isinstance(entry, dict) and want is not None and entry.get("dtype") != want:
+            found = entry.get("dtype")
+            raise CheckpointError(
+                f"{where} stores {name!r} as {_READABLE_DTYPES.get(str(found), found)}, but the model needs "
+                f"{_READABLE_DTYPES.get(want, want)}; convert the weights back (e.g. model.float()) or retrain."
+            )
 
 
 def _stage(path: Path, data: bytes) -> Path:

@@ -21,9 +21,15 @@ from pushmodels.base import DynamicsModel, PaperInputLayer
 __all__ = ["BaselineMLP", "DeepMLP"]
 
 
+MAX_WIDTH = 4096
+"""Widest hidden layer accepted (from options or a checkpoint's config.json), so that a bad value cannot ask
+for gigabytes of weights."""
+MAX_LAYERS = 32
+
+
 def _positive_int(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-        raise ConfigError(f"{name} must be a positive integer, got {value!r}.")
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not 1 <= value <= MAX_WIDTH:
+        raise ConfigError(f"{name} must be an integer in [1, {MAX_WIDTH}], got {value!r}.")
     return int(value)
 
 
@@ -80,6 +86,8 @@ class DeepMLP(DynamicsModel):
         super().__init__(shape, pose_inputs)
         if isinstance(hidden, (str, bytes)) or not isinstance(hidden, Sequence):
             raise ConfigError(f"hidden must be a list of layer widths such as [256, 128, 64], got {hidden!r}.")
+        if len(hidden) > MAX_LAYERS:
+            raise ConfigError(f"hidden must list at most {MAX_LAYERS} layer widths, got {len(hidden)}.")
         widths = [_positive_int("each hidden width", w) for w in hidden]
         if not widths:
             raise ConfigError("hidden must list at least one layer width, e.g. [256, 128, 64].")
