@@ -28,7 +28,7 @@ MAX_LAYERS = 32
 
 
 def _positive_int(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not 1 <= value <= MAX_WIDTH:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not 1 <= int(value) <= MAX_WIDTH:
         raise ConfigError(f"{name} must be an integer in [1, {MAX_WIDTH}], got {value!r}.")
     return int(value)
 
