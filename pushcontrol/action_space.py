@@ -18,7 +18,28 @@ from pushdata.errors import ConfigError
 from pushdata.shapes import Shape
 from pushdata.sim.config import ActionBounds
 
-__all__ = ["ActionSpace", "push_action_space"]
+__all__ = ["ActionSpace", "push_action_space", "nearest_allowed"]
+
+
+def nearest_allowed(offsets: Any, mask: np.ndarray, circular: bool) -> np.ndarray:
+    """The nearest allowed value offset for every integer offset (ties go to the lower offset).
+
+    The one rule for moving an index (a push point ``p``) onto an allowed one, used by
+    :meth:`ActionSpace.clip`, the controller's integer strategies and its initial plan.
+
+    Args:
+        offsets: ``(...)`` integer offsets ``value - low`` in ``[0, n)``.
+        mask: ``(n,)`` bool, the allowed offsets.
+        circular: measure the distance around a circle of ``n`` values (offset ``n - 1`` neighbours 0).
+
+    Returns:
+        ``(...)`` offsets ``j`` with ``mask[j]`` True (int64).
+    """
+    allowed = np.flatnonzero(mask)
+    distance = np.abs(np.asarray(offsets)[..., None] - allowed)
+    if circular:
+        distance = np.minimum(distance, mask.size - distance)
+    return allowed[np.argmin(distance, axis=-1)].astype(np.int64)
 
 
 @dataclass(frozen=True)
@@ -129,11 +150,7 @@ class ActionSpace:
         a = np.clip(np.asarray(action, dtype=float), self.low, self.high)
         for d in self.discrete:
             offset = (np.round(a[..., d]) - self.low[d]).astype(int)
-            allowed = np.flatnonzero(self.allowed_mask(d))
-            distance = np.abs(offset[..., None] - allowed)
-            if d in self.circular:
-                distance = np.minimum(distance, self.num_values(d) - distance)
-            a[..., d] = allowed[np.argmin(distance, axis=-1)] + self.low[d]
+            a[..., d] = nearest_allowed(offset, self.allowed_mask(d), d in self.circular) + self.low[d]
         return a
 
     def to_dict(self) -> dict[str, Any]:

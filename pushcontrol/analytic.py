@@ -15,12 +15,11 @@ baseline the learned models should beat; it knows nothing about friction or the 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import torch
 
 from pushdata.shapes import Shape
+from pushmodels.planar import compose
 
 __all__ = ["KinematicPushModel"]
 
@@ -51,8 +50,5 @@ class KinematicPushModel:
         r = self._points[p]
         cross = r[:, 0] * dy - r[:, 1] * dx
         scale = length / (self._rho2 + cross**2)
-        tx, ty = scale * self._rho2 * dx, scale * self._rho2 * dy  # body frame
-        c, s = torch.cos(state[:, 2]), torch.sin(state[:, 2])
-        theta = state[:, 2] + scale * cross
-        theta = math.pi - torch.remainder(math.pi - theta, 2.0 * math.pi)
-        return torch.stack([state[:, 0] + c * tx - s * ty, state[:, 1] + s * tx + c * ty, theta], dim=1)
+        delta_body = torch.stack([scale * self._rho2 * dx, scale * self._rho2 * dy, scale * cross], dim=1)
+        return compose(state, delta_body)

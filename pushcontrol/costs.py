@@ -34,6 +34,7 @@ from pushdata.errors import ConfigError
 from pushdata.shapes import Shape
 from pushdata.sim.scene import Box, Workspace
 from pushdata.tasks import DEFAULT_WORKSPACE, Task
+from pushmodels.planar import invert, rotation_matrix, world_to_body
 
 __all__ = [
     "CostWeights",
@@ -103,12 +104,16 @@ def _homogeneous(points: np.ndarray, like: torch.Tensor, w: float = 1.0) -> torc
 
 def _affine(angle: torch.Tensor, tx: torch.Tensor, ty: torch.Tensor) -> torch.Tensor:
     """``(...)`` rotation angles (rad) and translations (m) -> ``(..., 2, 3)`` matrices ``[R(angle) | t]``."""
-    c, s = torch.cos(angle), torch.sin(angle)
-    return torch.stack([torch.stack([c, -s, tx], -1), torch.stack([s, c, ty], -1)], -2)
+    return torch.cat([rotation_matrix(angle), torch.stack([tx, ty], -1)[..., None]], -1)
 
 
 def goal_distance(points_h: torch.Tensor, state: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
-    """Mean distance (m) between body points placed at ``state`` and at ``goal`` (as ``pose_distance``).
+    """Mean distance (m) between body points placed at ``state`` and at ``goal``: the planner's fast form.
+
+    The same quantity as :func:`pushmodels.planar.mean_point_distance` (equal to rounding; a test checks it),
+    written for the MPPI hot path as one batched ``(K, 2, 3) @ (3, N)`` product and a square root: about 4x
+    faster on a CPU than the kernel's differentiable form (``vector_norm``, whose gradient is 0 at 0), which
+    the training loss needs bit for bit. The closed-loop results depend on these exact numbers.
 
     Args:
         points_h: ``(3, N)`` homogeneous body-frame points (``[x; y; 1]``).
@@ -116,7 +121,7 @@ def goal_distance(points_h: torch.Tensor, state: torch.Tensor, goal: torch.Tenso
         goal: ``(3,)`` goal pose.
 
     Returns:
-        ``(K,)`` mean point distance; one batched matrix product instead of a dozen element-wise passes.
+        ``(K,)`` mean point distance (m).
     """
     c, s = torch.cos(state[:, 2]) - torch.cos(goal[2]), torch.sin(state[:, 2]) - torch.sin(goal[2])
     rows = torch.stack([torch.stack([c, -s, state[:, 0] - goal[0]], -1),
@@ -144,12 +149,10 @@ def edges_in_boxes_depth(
         points with some box.
     """
     n_vertices = edges_h.shape[1] // 2
-    yaw = boxes[:, 4]
-    cy, sy = torch.cos(yaw), torch.sin(yaw)
-    dx = state[:, None, 0] - boxes[None, :, 0]  # (K, B)
-    dy = state[:, None, 1] - boxes[None, :, 1]
-    # body -> box frame: R(theta - yaw) p + R(-yaw) (t - c)
-    to_box = _affine(state[:, None, 2] - yaw, cy * dx + sy * dy, -sy * dx + cy * dy)  # (K, B, 2, 3)
+    box_pose = boxes[:, (0, 1, 4)]  # (B, 3) [cx, cy, yaw]
+    # body -> box frame: R(theta - yaw) p + R(-yaw) (t - c), the body origin t seen from each box
+    origin = world_to_body(state[:, None, :2], box_pose[None])  # (K, B, 2)
+    to_box = _affine(state[:, None, 2] - box_pose[:, 2], origin[..., 0], origin[..., 1])  # (K, B, 2, 3)
     local = to_box @ edges_h  # (K, B, 2, 2V)
     ax, ay = local[:, :, 0, :n_vertices], local[:, :, 1, :n_vertices]  # edge starts (K, B, V)
     ex, ey = local[:, :, 0, n_vertices:], local[:, :, 1, n_vertices:]  # edge vectors
@@ -174,9 +177,9 @@ def corners_in_shape_depth(corners_h: torch.Tensor, state: torch.Tensor, sdf: Sh
     Returns:
         ``(K,)`` sum over corners of their distance inside the shape outline.
     """
-    c, s = torch.cos(state[:, 2]), torch.sin(state[:, 2])
-    # world -> body: R(-theta) (q - t)
-    to_body = _affine(-state[:, 2], -(c * state[:, 0] + s * state[:, 1]), s * state[:, 0] - c * state[:, 1])
+    # world -> body: R(-theta) (q - t) = R(-theta) q + t', with [t', -theta] the inverse pose
+    world_origin = invert(state)
+    to_body = _affine(-state[:, 2], world_origin[:, 0], world_origin[:, 1])
     body = (to_body @ corners_h).transpose(1, 2)  # (K, P, 2)
     return torch.relu(sdf(body)).sum(dim=1)
 

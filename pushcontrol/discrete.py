@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from pushcontrol.action_space import ActionSpace
+from pushcontrol.action_space import ActionSpace, nearest_allowed
 
 __all__ = ["RoundStrategy", "CategoricalStrategy", "nearest_allowed_table"]
 
@@ -39,12 +39,7 @@ def nearest_allowed_table(mask: np.ndarray, circular: bool) -> np.ndarray:
     Returns:
         ``(n,)`` int64 offsets ``j`` with ``mask[j]`` True.
     """
-    n = mask.size
-    allowed = np.flatnonzero(mask)
-    diff = np.abs(np.arange(n)[:, None] - allowed[None, :])
-    if circular:
-        diff = np.minimum(diff, n - diff)
-    return allowed[np.argmin(diff, axis=1)].astype(np.int64)
+    return nearest_allowed(np.arange(mask.size), mask, circular)
 
 
 class RoundStrategy:

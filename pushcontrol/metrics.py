@@ -3,16 +3,18 @@
 The success test of a task is ``pose_distance(shape.cloud_body, state, goal) <= task.tolerance`` (0.05 m in
 the paper): the mean distance between the body cloud points placed at the current pose and at the goal pose.
 Unlike a plain centre distance it counts the angle, weighted by how far the points are from the centroid.
-Every function accepts numpy arrays or torch tensors and returns the same kind.
+Every function accepts numpy arrays or torch tensors and returns the same kind; the maths is the planar
+kernel's (:mod:`pushdata.planar` for numpy, its twin :mod:`pushmodels.planar` for torch).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
 import numpy as np
+
+from pushdata import planar
 
 __all__ = ["pose_distance", "position_error", "angle_error", "PoseError", "pose_error"]
 
@@ -37,22 +39,13 @@ def pose_distance(points_body: ArrayT, state: ArrayT, goal: ArrayT) -> ArrayT:
     if _is_torch(state) or _is_torch(points_body) or _is_torch(goal):
         import torch
 
+        from pushmodels.planar import mean_point_distance
+
         ref = next(v for v in (state, points_body, goal) if isinstance(v, torch.Tensor))
-        xp: Any = torch
-        as_array: Callable[[Any], Any] = lambda v: torch.as_tensor(v, dtype=ref.dtype, device=ref.device)  # noqa: E731
-        hypot: Any = torch.hypot
-    else:
-        xp = np
-        as_array = lambda v: np.asarray(v, dtype=float)  # noqa: E731
-        hypot = np.hypot
-    points, x, g = as_array(points_body), as_array(state), as_array(goal)
-    # R(a) p - R(b) p + (t_a - t_b), per point; points (N,) broadcast against poses (..., 1).
-    c, s = xp.cos(x[..., 2:3]), xp.sin(x[..., 2:3])
-    cg, sg = xp.cos(g[..., 2:3]), xp.sin(g[..., 2:3])
-    px, py = points[:, 0], points[:, 1]
-    dx = (c - cg) * px - (s - sg) * py + (x[..., 0:1] - g[..., 0:1])
-    dy = (s - sg) * px + (c - cg) * py + (x[..., 1:2] - g[..., 1:2])
-    return hypot(dx, dy).mean(-1)
+        as_tensor = lambda v: torch.as_tensor(v, dtype=ref.dtype, device=ref.device)  # noqa: E731
+        return mean_point_distance(as_tensor(points_body), as_tensor(state), as_tensor(goal))  # type: ignore[return-value]
+    distance = planar.mean_point_distance(points_body, np.asarray(state, dtype=float), np.asarray(goal, dtype=float))
+    return np.float64(distance) if isinstance(distance, float) else distance  # type: ignore[return-value]
 
 
 def position_error(state: ArrayT, goal: ArrayT) -> ArrayT:
@@ -71,11 +64,12 @@ def angle_error(state: ArrayT, goal: ArrayT) -> ArrayT:
     if _is_torch(state) or _is_torch(goal):
         import torch
 
+        from pushmodels.planar import wrap_angle
+
         x = torch.as_tensor(state)
-        d = x[..., 2] - torch.as_tensor(goal).to(x)[..., 2]
-        return torch.atan2(torch.sin(d), torch.cos(d)).abs()  # type: ignore[return-value]
+        return wrap_angle(x[..., 2] - torch.as_tensor(goal).to(x)[..., 2]).abs()  # type: ignore[return-value]
     d = np.asarray(state, dtype=float)[..., 2] - np.asarray(goal, dtype=float)[..., 2]
-    return np.abs(np.arctan2(np.sin(d), np.cos(d)))  # type: ignore[return-value]
+    return np.abs(planar.wrap_angle(d))  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
