@@ -7,7 +7,8 @@ future work is a network that reads the shape. ``pointnet`` does, and is SE(2)-i
   permutation invariant) over :data:`N_OUTLINE` outline samples of the shape, evenly spaced by arc length,
   each ``[x, y, n_x, n_y]`` in the body frame (m; outward unit normal), plus two global scalars of the
   footprint (area and radius of gyration about the centroid, which set the friction's resistance to
-  turning). It is computed once per shape and cached (:meth:`PointNetDynamics.embedding`), not per push.
+  turning), and the shape's body cloud as interior tokens (the area-uniform points where the table's friction
+  acts). It is computed once per shape and cached (:meth:`PointNetDynamics.embedding`), not per push.
 - **Push inputs** (body frame, as in :mod:`pushmodels.geo`): the contact point ``c`` and outward normal
   ``n``, the outline around the contact at fixed arc-length offsets :data:`ARC_OFFSETS_M` (so the features
   mean the same on every shape, whatever its perimeter table), the push direction ``d = -R(phi) n``, ``l``,
@@ -44,6 +45,8 @@ N_OUTLINE = 64
 """Outline samples the encoder reads per shape."""
 ARC_OFFSETS_M = (-0.04, -0.02, -0.01, 0.01, 0.02, 0.04)
 """Arc-length offsets (m, clockwise positive) of the outline points around the contact that enter the input."""
+TOKEN_SIZE = 5
+"""Per-point encoder input: ``x, y`` (m), ``n_x, n_y`` (outward normal, 0 inside) and 1 for interior points."""
 N_PUSH_FEATURES = 10
 """Per-push features: d_x, d_y, l, c x d, c . d, cos phi, sin phi, l d_x, l d_y, l (c x d)."""
 _GLOBAL_SCALE = (0.01, 0.05)  # m^2 and m: area and radius of gyration are divided by these
@@ -80,7 +83,8 @@ def shape_tables(shape: Shape) -> dict[str, np.ndarray]:
     """What ``pointnet`` reads of a shape, in the body frame (float64 numpy).
 
     Returns:
-        ``outline`` ``(N_OUTLINE, 4)`` points and normals; ``static`` ``(n_p, 4 + 2 * len(ARC_OFFSETS_M))``:
+        ``outline`` ``(N_OUTLINE + n_cloud, 5)`` tokens: the outline samples ``[x, y, n_x, n_y, 0]`` and the
+        body cloud ``[x, y, 0, 0, 1]`` (area-uniform interior points: where the table's friction acts); ``static`` ``(n_p, 4 + 2 * len(ARC_OFFSETS_M))``:
         per perimeter point ``c``, ``n`` and the offsets of the outline points around it from ``c`` (m);
         ``global`` ``(2,)``: area and radius of gyration, scaled to order 1.
     """
@@ -95,8 +99,11 @@ def shape_tables(shape: Shape) -> dict[str, np.ndarray]:
     cross = x * y1 - x1 * y
     polar = abs(float(np.sum(cross * (x * x + x * x1 + x1 * x1 + y * y + y * y1 + y1 * y1)) / 12.0))
     gyration = math.sqrt(polar / shape.area)
+    interior = np.asarray(shape.cloud_body, dtype=float)
+    outline_tokens = np.concatenate([outline_points, outline_normals, np.zeros((N_OUTLINE, 1))], axis=1)
+    interior_tokens = np.concatenate([interior, np.zeros((len(interior), 2)), np.ones((len(interior), 1))], axis=1)
     return {
-        "outline": np.concatenate([outline_points, outline_normals], axis=1),
+        "outline": np.concatenate([outline_tokens, interior_tokens], axis=0),
         "static": static_rows(polygon, point_arcs),
         "global": np.array([shape.area / _GLOBAL_SCALE[0], gyration / _GLOBAL_SCALE[1]]),
     }
@@ -112,7 +119,7 @@ def _widths(name: str, value: Any) -> tuple[int, ...]:
 
 
 class ShapeEncoder(nn.Module):
-    """PointNet/DeepSets encoder: ``(S, M, 4)`` outline tokens and ``(S, 2)`` globals -> ``(S, embed_dim)``.
+    """PointNet/DeepSets encoder: ``(S, M, 5)`` point tokens and ``(S, 2)`` globals -> ``(S, embed_dim)``.
 
     A shared per-point MLP, max- and mean-pooled over the ``M`` points (permutation invariant), concatenated
     with the global scalars and projected.
@@ -121,7 +128,7 @@ class ShapeEncoder(nn.Module):
     def __init__(self, widths: Sequence[int], embed_dim: int) -> None:
         super().__init__()
         layers: list[nn.Module] = []
-        previous = 4
+        previous = TOKEN_SIZE
         for width in widths:
             layers += [nn.Linear(previous, width), nn.SiLU()]
             previous = width
@@ -130,7 +137,7 @@ class ShapeEncoder(nn.Module):
                                      nn.Linear(embed_dim, embed_dim))
 
     def forward(self, outline: torch.Tensor, global_: torch.Tensor) -> torch.Tensor:
-        """Embed ``S`` shapes: ``outline (S, M, 4)`` body-frame points and normals, ``global_ (S, 2)``."""
+        """Embed ``S`` shapes: ``outline (S, M, 5)`` body-frame tokens, ``global_ (S, 2)``."""
         h = self.point_mlp(outline)
         pooled = torch.cat([h.max(dim=1).values, h.mean(dim=1), global_], dim=1)
         return self.project(pooled)

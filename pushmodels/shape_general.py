@@ -242,15 +242,16 @@ def _predict(model: PointNetDynamics, data: _Tensors, rows: torch.Tensor, shapes
         static = torch.where(flip[:, None], _mirror_static(static), static)
         push = torch.where(flip[:, None], _mirror_push(push), push)
         flipped = outline.clone()
-        flipped[..., 1::2] = -flipped[..., 1::2]
+        flipped[..., 1] = -flipped[..., 1]
+        flipped[..., 3] = -flipped[..., 3]
         outline = torch.where(mirror[:, None, None], flipped, outline)
     if angle is not None:
         cos, sin = torch.cos(angle), torch.sin(angle)
         static = _rotate_pairs(static, cos[local], sin[local])
         push = _augment_push(push, cos[local], sin[local])
         m = outline.shape[1]
-        outline = _rotate_pairs(outline.reshape(-1, 4), cos.repeat_interleave(m), sin.repeat_interleave(m)
-                                ).reshape(outline.shape)
+        turned = _rotate_pairs(outline[..., :4].reshape(-1, 4), cos.repeat_interleave(m), sin.repeat_interleave(m))
+        outline = torch.cat([turned.reshape(*outline.shape[:2], 4), outline[..., 4:]], dim=-1)
     embedding = model.encoder(outline, global_)[local]
     out = model.network_batch(static, push, embedding) * model.output_std + model.output_mean
     if angle is not None:  # back to the original body frame

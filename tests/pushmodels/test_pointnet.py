@@ -98,7 +98,7 @@ def test_shape_tables_agree_with_the_perimeter_table() -> None:
     tables = shape_tables(shape)
     assert np.allclose(tables["static"][:, :2], shape.perimeter_points_body, atol=1e-12)
     assert np.allclose(tables["static"][:, 2:4], shape.perimeter_normals_body, atol=1e-12)
-    assert tables["outline"].shape == (64, 4)
+    assert tables["outline"].shape == (64 + shape.n_cloud, 5)
 
 
 def test_a_per_shape_checkpoint_is_not_bound_to_another_shape() -> None:
