@@ -26,10 +26,13 @@ from pushdata.format.records import TrajectoryRecord
 from pushdata.format.schema import STATUS_OK
 from pushdata.shapes.shape import Shape
 from pushdata.sim.actions import approach_is_clear, push_path_world, rod_line_world
+from pushdata.sim.simulator import REACH_M
 
-_REACH_M = (0.29, 0.78)
-"""Radial distances (m) from the Panda's base axis that the sampler keeps the rod within (a little inside
-``pushdata.sim.REACH_M``, so sampled pushes do not fail with ``ik_failed``)."""
+_REACH_MARGIN_M = 0.02
+_REACH_M = (round(REACH_M[0] + _REACH_MARGIN_M, 6), round(REACH_M[1] - _REACH_MARGIN_M, 6))  # (0.29, 0.78)
+"""Radial distances (m) from the Panda's base axis that the sampler keeps the rod within: 2 cm inside
+:data:`pushdata.sim.REACH_M`, so sampled pushes do not fail with ``ik_failed`` (rounded to the micrometre, so
+the bounds are exactly the decimals the shipped datasets were sampled with)."""
 
 __all__ = ["CollectConfig", "trajectory_seed", "action_generator", "sample_action", "collect_trajectory"]
 

@@ -34,6 +34,8 @@ __all__ = [
     "get_shape",
     "shape_from_json",
     "shape_from_mesh",
+    "MESH_SUFFIXES",
+    "SHAPE_FILE_SUFFIXES",
     "MIN_EXTENT_M",
     "MAX_EXTENT_M",
     "MAX_VERTICES",
@@ -362,7 +364,10 @@ def _m_shape(**options: Any) -> Shape:
     return Shape("M", np.array(vertices, dtype=float), **options)
 
 
-_MESH_SUFFIXES = {".stl", ".obj", ".ply", ".off", ".glb", ".gltf", ".3mf", ".dae"}
+MESH_SUFFIXES = frozenset({".stl", ".obj", ".ply", ".off", ".glb", ".gltf", ".3mf", ".dae"})
+"""File suffixes (lower case) :func:`get_shape` reads as meshes (their footprint becomes the polygon)."""
+SHAPE_FILE_SUFFIXES = frozenset({".json"}) | MESH_SUFFIXES
+"""Every suffix :func:`get_shape` reads as a shape file: JSON polygons and meshes."""
 
 
 def get_shape(spec: str | Path, **options: Any) -> Shape:
@@ -378,7 +383,7 @@ def get_shape(spec: str | Path, **options: Any) -> Shape:
     path = Path(text)
     if path.suffix.lower() == ".json":
         return shape_from_json(path, **options)
-    if path.suffix.lower() in _MESH_SUFFIXES:
+    if path.suffix.lower() in MESH_SUFFIXES:
         return shape_from_mesh(path, **options)
     raise ShapeError(unknown_name_message("shape", text, _REGISTRY) + " Or pass a .json or mesh file path.")
 

@@ -38,14 +38,16 @@ from pushdata.shapes.shape import Shape
 
 __all__ = [
     "COLLISION_MARGIN", "cache_dir", "write_cached", "object_prisms", "planar_inertia_diagonal", "create_object_body",
-    "create_table", "SupportFriction", "footprint_cells",
+    "create_table", "SupportFriction", "footprint_cells", "OBJECT_RGBA", "TABLE_RGBA",
 ]
 
 COLLISION_MARGIN = 1e-3
 """Collision margin (m) of the object's convex pieces, by which they are inset (see the module docstring)."""
 
-_OBJECT_RGBA = (0.15, 0.35, 0.85, 1.0)
-_TABLE_RGBA = (0.75, 0.7, 0.6, 1.0)
+OBJECT_RGBA = (0.15, 0.35, 0.85, 1.0)
+"""Colour (RGBA, 0..1) of the pushed object, in the simulator's window and in rendered frames."""
+TABLE_RGBA = (0.75, 0.7, 0.6, 1.0)
+"""Colour (RGBA) of the table in the simulator's window (rendered frames use a lighter one)."""
 _TABLE_VISUAL_THICKNESS = 0.02
 
 
@@ -168,7 +170,7 @@ def create_object_body(shape: Shape, client_id: int, *, visual: bool = True) -> 
         outline.apply_translation([0.0, 0.0, -float(shape.thickness) / 2.0])
         visual_id = p.createVisualShape(
             p.GEOM_MESH, vertices=outline.vertices.tolist(), indices=outline.faces.reshape(-1).tolist(),
-            rgbaColor=_OBJECT_RGBA, physicsClientId=client_id,
+            rgbaColor=OBJECT_RGBA, physicsClientId=client_id,
         )
     body = p.createMultiBody(
         baseMass=float(shape.mass), baseCollisionShapeIndex=collision, baseVisualShapeIndex=visual_id,
@@ -206,7 +208,7 @@ def create_table(client_id: int, friction: float, low: tuple[float, float], high
     centre = [(low[0] + high[0]) / 2.0, (low[1] + high[1]) / 2.0, -_TABLE_VISUAL_THICKNESS / 2.0]
     if visual:
         half = [(high[0] - low[0]) / 2.0, (high[1] - low[1]) / 2.0, _TABLE_VISUAL_THICKNESS / 2.0]
-        visual_id = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=_TABLE_RGBA,
+        visual_id = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=TABLE_RGBA,
                                         visualFramePosition=centre, physicsClientId=client_id)
     body = p.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=collision, baseVisualShapeIndex=visual_id,
                              physicsClientId=client_id)

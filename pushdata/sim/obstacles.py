@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from pushdata.errors import ConfigError
+from pushdata.sim.panda import FINGER_CLEARANCE_M
 from pushdata.sim.scene import Box
 
 __all__ = ["BoxObstacle", "create_obstacle_body", "max_obstacle_height", "OBSTACLE_RGBA"]
@@ -29,7 +30,6 @@ __all__ = ["BoxObstacle", "create_obstacle_body", "max_obstacle_height", "OBSTAC
 OBSTACLE_RGBA = (0.45, 0.45, 0.48, 1.0)
 """Colour of obstacle boxes in renderings."""
 _OBSTACLE_FRICTION = 0.5  # object-box friction is shape.friction * this
-_FINGER_CLEARANCE = 0.005  # m between the top of an obstacle and the fingertips during a push
 
 
 @dataclass(frozen=True)
@@ -89,7 +89,7 @@ class BoxObstacle:
 
 def max_obstacle_height(pusher_height: float, rod_protrusion: float) -> float:
     """Tallest allowed obstacle (m): the fingertips, ``rod_protrusion`` above the rod's lower end, pass over it."""
-    return float(pusher_height + rod_protrusion - _FINGER_CLEARANCE)
+    return float(pusher_height + rod_protrusion - FINGER_CLEARANCE_M)
 
 
 def create_obstacle_body(client_id: int, obstacle: BoxObstacle) -> int:

@@ -26,7 +26,8 @@ import numpy as np
 
 from pushdata.sim.body import write_cached
 
-__all__ = ["HOME_JOINTS", "ROD_TOP_IN_HAND", "FINGERTIP_IN_HAND", "panda_urdf_path", "TrapezoidProfile", "PandaArm"]
+__all__ = ["HOME_JOINTS", "ROD_TOP_IN_HAND", "FINGERTIP_IN_HAND", "FINGER_CLEARANCE_M", "panda_urdf_path",
+           "TrapezoidProfile", "PandaArm"]
 
 HOME_JOINTS = (0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398)
 """Arm joint angles (rad) of the home pose: hand pointing down about 0.3 m above the table, clear of objects."""
@@ -34,6 +35,8 @@ ROD_TOP_IN_HAND = 0.10
 """Distance (m) along the hand's ``z`` axis from the hand frame to the rod's upper end."""
 FINGERTIP_IN_HAND = 0.1122
 """Distance (m) along the hand's ``z`` axis from the hand frame to the closed fingertips."""
+FINGER_CLEARANCE_M = 0.005
+"""Gap (m) the closed fingertips keep above anything the rod pushes past: the object's top and the obstacles'."""
 _CATCH_UP_TIME = 0.1  # s the arm may take past the end of a profile to reach the last waypoint
 _CATCH_UP_TOLERANCE = 1e-3  # rad of joint error counted as "reached"
 _ARM_JOINT_NAMES = tuple(f"panda_joint{k}" for k in range(1, 8))

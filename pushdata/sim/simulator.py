@@ -73,7 +73,7 @@ from pushdata.sim.actions import (
 from pushdata.sim.body import SupportFriction, create_object_body, create_table
 from pushdata.sim.config import SimConfig
 from pushdata.sim.obstacles import BoxObstacle, create_obstacle_body, max_obstacle_height
-from pushdata.sim.panda import FINGERTIP_IN_HAND, ROD_TOP_IN_HAND, PandaArm, TrapezoidProfile
+from pushdata.sim.panda import FINGER_CLEARANCE_M, FINGERTIP_IN_HAND, ROD_TOP_IN_HAND, PandaArm, TrapezoidProfile
 from pushdata.sim.scene import Box
 
 __all__ = ["FAILURE_REASONS", "REACH_M", "PushResult", "SimStats", "PushSim"]
@@ -84,7 +84,6 @@ REACH_M = (0.27, 0.80)
 """Approximate horizontal distances (m) from the Panda's base axis between which the vertical rod's tip
 reaches the push height (measured with the default rod; outside, pushes fail with ``ik_failed``)."""
 
-_FINGER_CLEARANCE = 0.005  # m the closed fingertips must stay above the object's top while pushing
 _PARKING_HEIGHT = 5.0  # m above the table where the object waits while contact caches are emptied
 _OVERLAP_TOLERANCE = 1e-3  # m an object may overlap an obstacle when placed (a pose measured pressed against it)
 _RANDOM_START_TRIES = 1000  # random start poses drawn before giving up on one clear of the obstacles
@@ -542,8 +541,8 @@ class PushSim:
 def _check_rod_fits(shape: Shape, cfg: SimConfig) -> None:
     """The rod must reach below the object's top while the fingers stay above it."""
     protrusion = ROD_TOP_IN_HAND + cfg.pusher_length - FINGERTIP_IN_HAND
-    if cfg.pusher_height + protrusion < shape.thickness + _FINGER_CLEARANCE:
-        needed = shape.thickness + _FINGER_CLEARANCE - cfg.pusher_height - ROD_TOP_IN_HAND + FINGERTIP_IN_HAND
+    if cfg.pusher_height + protrusion < shape.thickness + FINGER_CLEARANCE_M:
+        needed = shape.thickness + FINGER_CLEARANCE_M - cfg.pusher_height - ROD_TOP_IN_HAND + FINGERTIP_IN_HAND
         raise ConfigError(
             f"shape {shape.name!r} is {shape.thickness} m thick but the rod sticks out only {protrusion:.3f} m "
             f"below the fingers at pusher_height={cfg.pusher_height}; use SimConfig.pusher_length >= {needed:.3f}."
