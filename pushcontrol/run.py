@@ -1,23 +1,28 @@
-"""The closed loop: plan a push with MPPI from the measured state, execute it in PyBullet, measure, repeat.
+"""The closed loop: a policy (MPPI by default) acting on the pushing environment, one push per step.
 
-:func:`run_task` places the object at the task's start pose, then until success or the step budget:
+:func:`run_task` builds :class:`pushdata.sim.env.PushEnv` on the given simulator, wrapped by the task's
+collision rule and step budget (:func:`pushcontrol.wrappers.closed_loop_env`), and an
+:class:`~pushcontrol.policy.MPPIPolicy` over the dynamics model and the task cost
+(:class:`~pushcontrol.costs.TaskCost`); :func:`run_episode` then runs any :class:`~pushcontrol.policy.Policy`
+(``act(observation, info) -> action``) against such an environment until success or the step budget:
 
 1. if the measured pose is within ``task.tolerance`` of the goal (mean cloud-point distance), stop: success;
-2. plan with :class:`~pushcontrol.mppi.MPPI` over the dynamics model and the task cost
-   (:class:`~pushcontrol.costs.TaskCost`) from the measured state; take the first action;
-3. execute it with :meth:`pushdata.sim.PushSim.push` and read the new state.
+2. the policy plans from the measured state (MPPI: its first action);
+3. the environment executes the push (:meth:`pushdata.sim.PushSim.push`) and measures the new state.
 
 One step is one push attempt; the paper's tables count these. Pushes the simulator refuses without moving
 the object (``ik_failed``, ``approach_collision``, ``obstacle_collision``: the rod's path would hit a box) use
-up a step; the plan is reset so that the next one explores afresh, and until the object moves again the
-refused push point ``p`` costs ``RunConfig.refusal_penalty`` extra as a first action (refusals are geometric:
-the same pose and point would most likely be refused again). Pushes that lose the object (``off_table``,
-``out_of_workspace``, ``tipped``) end the run.
+up a step (``info["refused"]``); MPPI then resets its plan so that the next one explores afresh, and until the
+object moves again the refused push point ``p`` costs ``RunConfig.refusal_penalty`` extra as a first action
+(:class:`~pushcontrol.policy.RefusalPenalty`; refusals are geometric: the same pose and point would most
+likely be refused again). Pushes that lose the object (``off_table``, ``out_of_workspace``, ``tipped``) end
+the run.
 
-**Obstacles** are physical by default (``RunConfig.physical_obstacles``): :func:`run_task` replaces the
-simulator's obstacles by the task's boxes (:meth:`PushSim.add_obstacle`, ``RunConfig.obstacle_height`` tall),
+**Obstacles** are physical by default (``RunConfig.physical_obstacles``): the environment replaces the
+simulator's obstacles by the task's boxes (:meth:`PushSim.add_box`, ``RunConfig.obstacle_height`` tall),
 so the object really collides with them and the rod may not touch them. On top of that, after every push the
-measured footprint is tested against the task's boxes (exactly, :meth:`TaskCost.penetration`): a footprint
+measured footprint is tested against the task's boxes (:class:`~pushcontrol.wrappers.ObstacleContact`, exactly,
+:meth:`TaskCost.penetration`): a footprint
 within :data:`CONTACT_TOLERANCE` of a box, i.e. touching it, ends the run with reason ``"collision"`` (or is
 counted and ignored with ``RunConfig.stop_on_collision=False``): touching the obstacle fails the task. The
 planner's cost inflates the boxes by ``CostWeights.obstacle_margin`` (4 cm by default here) so that model
@@ -27,7 +32,8 @@ physical obstacles (``physical_obstacles=False``) the boxes are virtual: only th
 
 **Runs of a series** (:func:`run_series`): run ``i`` uses the MPPI seed :func:`run_seed` ``(seed, i)``; with
 ``RunConfig.start_noise`` it also starts from the task's start pose perturbed by Gaussian noise drawn from
-that seed. The simulator is deterministic, so without start noise the runs differ only by MPPI's sampling.
+that seed (the environment's ``reset(seed=...)``). The simulator is deterministic, so without start noise the
+runs differ only by MPPI's sampling.
 """
 
 from __future__ import annotations
@@ -42,25 +48,23 @@ from typing import Any
 import numpy as np
 import torch
 
-from pushcontrol.action_space import push_action_space
-from pushcontrol.costs import CostWeights, TaskCost
+from pushcontrol.costs import CostWeights
 from pushcontrol.errors import TaskError
 from pushcontrol.metrics import PoseError, pose_distance, pose_error
-from pushcontrol.mppi import MPPI, MPPIConfig
+from pushcontrol.mppi import MPPIConfig
+from pushcontrol.policy import MPPIPolicy, Policy
 from pushcontrol.tasks import Task
+from pushcontrol.wrappers import CONTACT_TOLERANCE, closed_loop_env
 from pushdata.config import check_config_keys
-from pushdata.errors import ConfigError, SimulationError
+from pushdata.errors import ConfigError
 from pushdata.sim.config import ActionBounds
+from pushdata.sim.env import PushEnv
 
-__all__ = ["RunConfig", "RunResult", "StepEvent", "run_task", "run_series", "run_seed", "default_mppi_config",
-           "RUN_REASONS", "CONTACT_TOLERANCE"]
+__all__ = ["RunConfig", "RunResult", "StepEvent", "run_task", "run_episode", "run_series", "run_seed",
+           "default_mppi_config", "RUN_REASONS", "CONTACT_TOLERANCE"]
 
 RUN_REASONS = ("success", "budget", "collision", "off_table", "out_of_workspace", "tipped")
 """Values of :attr:`RunResult.reason`."""
-_RETRY_REASONS = ("ik_failed", "approach_collision", "obstacle_collision")  # refused; the state is unchanged
-CONTACT_TOLERANCE = 1e-3
-"""A measured footprint closer than this (m) to an obstacle touches it: a collision."""
-_START_TRIES = 100  # perturbed start poses drawn before giving up on one clear of the obstacles
 
 
 def default_mppi_config(**changes: Any) -> MPPIConfig:
@@ -222,6 +226,7 @@ def run_task(
     config: RunConfig | None = None,
     *,
     callback: Callable[[StepEvent], None] | None = None,
+    on_physics_step: Callable[[], None] | None = None,
 ) -> RunResult:
     """Push ``sim.shape`` from ``task.start`` to ``task.goal`` with MPPI over ``model`` (see the module docstring).
 
@@ -234,6 +239,8 @@ def run_task(
             replaced by the task's (removed when ``config.physical_obstacles`` is off).
         config: controller and loop settings.
         callback: called with a :class:`StepEvent` at the start and after every push (progress, rendering).
+        on_physics_step: given to every push as the simulator's per-step hook (``sim.push(action,
+            on_step=...)``), e.g. :meth:`pushcontrol.render.Recorder.on_physics_step` to animate the pushes.
 
     Returns:
         The :class:`RunResult`.
@@ -242,99 +249,55 @@ def run_task(
         TaskError: the shape overlaps an obstacle at the start or goal, or the model is for another shape.
     """
     config = config if config is not None else RunConfig()
-    shape = sim.shape
-    model_shape = getattr(model, "shape", None)
-    if model_shape is not None and not model_shape.same_geometry(shape):
-        raise TaskError(f"the model was built for shape {model_shape.name!r}, the simulator pushes {shape.name!r}.")
-    task.check_shape(shape)
-    sim_bounds: ActionBounds = sim.action_bounds
-    bounds = ActionBounds(
-        max_phi=min(sim_bounds.max_phi, config.max_phi if config.max_phi is not None else math.inf),
-        max_push_length=min(sim_bounds.max_push_length,
-                            config.max_push_length if config.max_push_length is not None else math.inf),
-        min_push_length=sim_bounds.min_push_length,
-    )
-    space = push_action_space(shape, bounds)
-    workspace = (tuple(sim.config.workspace_low), tuple(sim.config.workspace_high))
-    cost = TaskCost(task, shape, config.weights, device=config.mppi.device,
-                    dtype=torch.float64 if config.mppi.dtype == "float64" else torch.float32, workspace=workspace)
-    refusals = _RefusalPenalty(cost, config.refusal_penalty)
-    controller = MPPI(model, refusals, space, config.mppi, terminal_cost=cost.terminal)
-    # the true boxes grown by the contact tolerance: a footprint touching a box counts as a collision
-    exact = TaskCost(task, shape, CostWeights(obstacle_margin=CONTACT_TOLERANCE), dtype=torch.float64)
-    goal = np.asarray(task.goal)
-    notify: Callable[[StepEvent], None] = callback if callback is not None else _ignore
+    _check_model_shape(model, sim.shape)
+    env = PushEnv(task=task, sim=sim, physical_obstacles=config.physical_obstacles,
+                  obstacle_height=config.obstacle_height, start_noise=config.start_noise)
+    env.on_physics_step = on_physics_step
+    policy = MPPIPolicy(model, task, sim.shape, mppi=config.mppi, weights=config.weights,
+                        bounds=_planner_bounds(sim.action_bounds, config), workspace=sim.config.workspace,
+                        refusal_penalty=config.refusal_penalty)
+    wrapped = closed_loop_env(env, stop_on_collision=config.stop_on_collision)
+    return run_episode(wrapped, policy, seed=int(config.mppi.seed), callback=callback)
 
-    start = _start_pose(task, shape, workspace, config)
-    sim.clear_obstacles()
-    state, _ = sim.reset(options={"state": list(start)})
-    if config.physical_obstacles:
-        for obstacle in task.obstacles:
-            sim.add_obstacle(obstacle.centre, obstacle.size, obstacle.yaw, height=config.obstacle_height)
-    states: list[np.ndarray] = [np.asarray(state, dtype=float)]
-    actions: list[np.ndarray] = []
-    refused = collisions = 0
-    planning = simulating = 0.0
-    reason = "budget"
-    distance = float(pose_distance(shape.cloud_body, states[-1], goal))
-    notify(StepEvent(0, states[-1].copy(), distance, None, 0.0, "start"))
-    for _ in range(task.max_steps + 1):
-        if distance <= task.tolerance:
-            reason = "success"
-            break
-        if len(actions) == task.max_steps:
-            break
+
+def run_episode(
+    env: Any,
+    policy: Policy,
+    *,
+    seed: int | None = None,
+    callback: Callable[[StepEvent], None] | None = None,
+) -> RunResult:
+    """Run ``policy`` on ``env`` from ``env.reset(seed=seed)`` to the episode's end, and record it.
+
+    Args:
+        env: a :class:`pushdata.sim.env.PushEnv`, usually wrapped (:func:`~pushcontrol.wrappers.closed_loop_env`
+            adds the collision rule and the ``TimeLimit`` of the task's budget; without a ``TimeLimit`` the
+            episode runs until success, a lost object or a collision).
+        policy: anything with ``act(observation, info) -> action`` (:class:`~pushcontrol.policy.Policy`).
+        seed: the reset's seed (start noise); stored in the result (0 for ``None``).
+        callback: called with a :class:`StepEvent` after the reset and after every push.
+
+    Returns:
+        The :class:`RunResult` (``planning_seconds`` is the time spent in ``policy.act``).
+    """
+    base: PushEnv = env.unwrapped
+    notify: Callable[[StepEvent], None] = callback if callback is not None else _ignore
+    record = _Record(base)
+    observation, info = env.reset(seed=seed)
+    record.start(info)
+    notify(StepEvent(0, info["state"].copy(), info["distance"], None, 0.0, "start"))
+    reason = "success" if info["is_success"] else None
+    while reason is None:
         started = time.perf_counter()
-        action = space.clip(controller.command(torch.as_tensor(states[-1])).cpu().numpy())
+        action = base.flat_action(policy.act(observation, info))
         plan_seconds = time.perf_counter() - started
-        planning += plan_seconds
-        actions.append(action)
         started = time.perf_counter()
-        outcome = "pushed"
-        try:
-            state = sim.push(action).state_after
-        except SimulationError as exc:
-            if exc.reason not in _RETRY_REASONS:
-                simulating += time.perf_counter() - started
-                reason = exc.reason if exc.reason in RUN_REASONS else "out_of_workspace"
-                states.append(np.asarray(sim.get_state(), dtype=float))
-                notify(_event(len(actions), states[-1], shape, goal, action, plan_seconds, reason))
-                break
-            refused += 1
-            refusals.add(int(action[0]))
-            controller.reset()
-            state, outcome = states[-1].copy(), exc.reason
-        else:
-            refusals.clear()
-        simulating += time.perf_counter() - started
-        states.append(np.asarray(state, dtype=float))
-        distance = float(pose_distance(shape.cloud_body, states[-1], goal))
-        if task.obstacles and float(exact.penetration(torch.as_tensor(states[-1])[None])) > 0:
-            collisions += 1
-            if config.stop_on_collision:
-                reason = "collision"
-                notify(_event(len(actions), states[-1], shape, goal, action, plan_seconds, reason))
-                break
-        if distance <= task.tolerance:
-            outcome = "success"
-        notify(StepEvent(len(actions), states[-1].copy(), distance, action.copy(), plan_seconds, outcome))
-    states_array = np.array(states)
-    return RunResult(
-        task=task.name,
-        shape=shape.name,
-        success=reason == "success",
-        reason=reason,
-        steps=len(actions),
-        states=states_array,
-        actions=np.array(actions).reshape(-1, 3),
-        distances=np.asarray(pose_distance(shape.cloud_body, states_array, goal)),
-        refused=refused,
-        collisions=collisions,
-        final_error=pose_error(shape.cloud_body, states_array[-1], goal),
-        planning_seconds=planning,
-        sim_seconds=simulating,
-        seed=int(config.mppi.seed),
-    )
+        observation, _, terminated, truncated, info = env.step(action)
+        record.step(action, info, plan_seconds, time.perf_counter() - started)
+        reason = _episode_end(info, terminated, truncated)
+        notify(StepEvent(len(record.actions), info["state"].copy(), info["distance"], action.copy(), plan_seconds,
+                         info["outcome"]))
+    return record.result(reason, seed=0 if seed is None else int(seed))
 
 
 def run_series(
@@ -346,6 +309,7 @@ def run_series(
     runs: int = 5,
     seed: int = 0,
     callback: Callable[[int, StepEvent], None] | None = None,
+    on_physics_step: Callable[[], None] | None = None,
 ) -> list[RunResult]:
     """``runs`` closed-loop runs of ``task``; run ``i`` uses the MPPI seed ``run_seed(seed, i)``.
 
@@ -354,6 +318,7 @@ def run_series(
         runs: number of runs (>= 1).
         seed: seed of the series.
         callback: called with ``(run_index, event)`` for every :class:`StepEvent`.
+        on_physics_step: the simulator's per-step hook during pushes (see :func:`run_task`).
 
     Returns:
         One :class:`RunResult` per run, in order.
@@ -365,55 +330,68 @@ def run_series(
     for index in range(int(runs)):
         run_config = dataclasses.replace(config, mppi=dataclasses.replace(config.mppi, seed=run_seed(seed, index)))
         hook = None if callback is None else _bind(callback, index)
-        results.append(run_task(task, model, sim, run_config, callback=hook))
+        results.append(run_task(task, model, sim, run_config, callback=hook, on_physics_step=on_physics_step))
     return results
 
 
-def _start_pose(task: Task, shape: Any, workspace: tuple[Any, Any], config: RunConfig) -> np.ndarray:
-    """``task.start``, perturbed by ``config.start_noise`` (seeded by the MPPI seed) when that is non-zero."""
-    start = np.asarray(task.start, dtype=float)
-    position_std, angle_std = config.start_noise
-    if position_std == 0.0 and angle_std == 0.0:
-        return start
-    rng = np.random.default_rng(int(config.mppi.seed))
-    low, high = np.asarray(workspace[0]), np.asarray(workspace[1])
-    for _ in range(_START_TRIES):
-        candidate = start + rng.normal(0.0, [position_std, position_std, angle_std])
-        candidate[:2] = np.clip(candidate[:2], low, high)
-        try:
-            dataclasses.replace(task, start=tuple(candidate)).check_shape(shape)
-        except TaskError:
-            continue
-        return candidate
-    raise TaskError(f"task {task.name!r}: no start pose within start_noise={list(config.start_noise)} of "
-                    f"{list(task.start)} clears the obstacles; lower the noise.")
+def _check_model_shape(model: Any, shape: Any) -> None:
+    model_shape = getattr(model, "shape", None)
+    if model_shape is not None and not model_shape.same_geometry(shape):
+        raise TaskError(f"the model was built for shape {model_shape.name!r}, the simulator pushes {shape.name!r}.")
 
 
-class _RefusalPenalty:
-    """The task cost plus ``penalty`` for first actions at push points refused from the current pose."""
-
-    def __init__(self, cost: TaskCost, penalty: float) -> None:
-        self._cost, self._penalty = cost, float(penalty)
-        self._refused: torch.Tensor | None = None
-
-    def add(self, point: int) -> None:
-        point_tensor = torch.tensor([float(point)], dtype=self._cost.dtype, device=self._cost.device)
-        self._refused = point_tensor if self._refused is None else torch.cat([self._refused, point_tensor])
-
-    def clear(self) -> None:
-        self._refused = None
-
-    def __call__(self, state: torch.Tensor, action: torch.Tensor, t: int) -> torch.Tensor:
-        total = self._cost(state, action, t)
-        if t == 0 and self._refused is not None:
-            total = total + self._penalty * torch.isin(action[:, 0], self._refused).to(total.dtype)
-        return total
+def _planner_bounds(sim_bounds: ActionBounds, config: RunConfig) -> ActionBounds:
+    """The simulator's action bounds, narrowed by ``config.max_phi`` and ``config.max_push_length``."""
+    return ActionBounds(
+        max_phi=min(sim_bounds.max_phi, config.max_phi if config.max_phi is not None else math.inf),
+        max_push_length=min(sim_bounds.max_push_length,
+                            config.max_push_length if config.max_push_length is not None else math.inf),
+        min_push_length=sim_bounds.min_push_length,
+    )
 
 
-def _event(step: int, state: np.ndarray, shape: Any, goal: np.ndarray, action: np.ndarray, seconds: float,
-           outcome: str) -> StepEvent:
-    distance = float(pose_distance(shape.cloud_body, state, goal))
-    return StepEvent(step, state.copy(), distance, action.copy(), seconds, outcome)
+def _episode_end(info: dict[str, Any], terminated: bool, truncated: bool) -> str | None:
+    """The :data:`RUN_REASONS` entry that ends the episode after a step with this ``info``, or None."""
+    if info.get("outcome") == "collision":
+        return "collision"
+    if info["failure"]:
+        return info["failure"] if info["failure"] in RUN_REASONS else "out_of_workspace"
+    if info["is_success"]:
+        return "success"
+    return "budget" if terminated or truncated else None
+
+
+class _Record:
+    """What :func:`run_episode` collects while it runs: states, actions, counts and times."""
+
+    def __init__(self, env: PushEnv) -> None:
+        self.env = env
+        self.states: list[np.ndarray] = []
+        self.actions: list[np.ndarray] = []
+        self.refused = self.collisions = 0
+        self.planning = self.simulating = 0.0
+
+    def start(self, info: dict[str, Any]) -> None:
+        self.states = [np.asarray(info["state"], dtype=float)]
+
+    def step(self, action: np.ndarray, info: dict[str, Any], plan_seconds: float, sim_seconds: float) -> None:
+        self.actions.append(action)
+        self.states.append(np.asarray(info["state"], dtype=float))
+        self.refused += bool(info["refused"])
+        self.collisions += bool(info.get("collision", False))
+        self.planning += plan_seconds
+        self.simulating += sim_seconds
+
+    def result(self, reason: str, seed: int) -> RunResult:
+        shape, goal = self.env.shape, np.asarray(self.env.task.goal)
+        states = np.array(self.states)
+        return RunResult(
+            task=self.env.task.name, shape=shape.name, success=reason == "success", reason=reason,
+            steps=len(self.actions), states=states, actions=np.array(self.actions).reshape(-1, 3),
+            distances=np.asarray(pose_distance(shape.cloud_body, states, goal)), refused=self.refused,
+            collisions=self.collisions, final_error=pose_error(shape.cloud_body, states[-1], goal),
+            planning_seconds=self.planning, sim_seconds=self.simulating, seed=seed,
+        )
 
 
 def _bind(callback: Callable[[int, StepEvent], None], index: int) -> Callable[[StepEvent], None]:

@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium
 import numpy as np
@@ -87,7 +87,8 @@ class PushEnv(gymnasium.Env[np.ndarray, dict[str, Any]]):
 
     ## Episode End
 
-    - ``terminated``: success, ``d <= task.tolerance`` (``info["is_success"]``), or a lost object
+    - ``terminated``: success, ``d <= task.tolerance`` and, if the task sets them, its position and angle
+      tolerances (:meth:`Task.reached <pushdata.tasks.Task.reached>`; ``info["is_success"]``), or a lost object
       (``info["outcome"]`` in :data:`LOSSES`: off the table, out of the workspace, tipped over).
     - ``truncated``: by ``gymnasium.wrappers.TimeLimit`` at the task's ``max_steps`` pushes, which
       ``gymnasium.make("pushctl/Push-v0", ...)`` applies (:func:`make_push_env`).
@@ -174,6 +175,8 @@ class PushEnv(gymnasium.Env[np.ndarray, dict[str, Any]]):
         self.observation_space = spaces.Box(self._low, self._high, dtype=np.float64)
         self._state = self.sim.get_state()
         self._steps = 0
+        self.on_physics_step: Callable[[], None] | None = None
+        """Called after every physics step of a push (``PushSim.push(..., on_step=...)``), e.g. to film it."""
 
     # ------------------------------------------------------------------ the Gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -202,7 +205,9 @@ class PushEnv(gymnasium.Env[np.ndarray, dict[str, Any]]):
             outcome = "unreachable"
         else:
             try:
-                self._state = self.sim.push(push).state_after
+                hook = self.on_physics_step
+                pushed = self.sim.push(push) if hook is None else cast(Any, self.sim).push(push, on_step=hook)
+                self._state = pushed.state_after
             except SimulationError as exc:
                 outcome = exc.reason if exc.reason in REFUSALS or exc.reason in LOSSES else "out_of_workspace"
                 if outcome in LOSSES:
@@ -284,7 +289,8 @@ class PushEnv(gymnasium.Env[np.ndarray, dict[str, Any]]):
 
     def _info(self, outcome: str) -> dict[str, Any]:
         distance = float(mean_point_distance(self.shape.cloud_body, self._state, self.goal))
-        success = outcome not in REFUSALS and outcome not in LOSSES and distance <= self.task.tolerance
+        success = outcome not in REFUSALS and outcome not in LOSSES and self.task.reached(self.shape.cloud_body,
+                                                                                          self._state)
         if success and outcome == "pushed":
             outcome = "success"
         return {"state": self._state.copy(), "distance": distance, "outcome": outcome,
