@@ -26,6 +26,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pushdata.planar import body_to_world
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -41,9 +43,7 @@ _PREDICTED = "#c0392b"
 
 def _footprint(polygon_body: np.ndarray, state: np.ndarray) -> np.ndarray:
     """The body-frame polygon moved to ``state = [x, y, theta]``, in cm."""
-    c, s = math.cos(float(state[2])), math.sin(float(state[2]))
-    rotated = polygon_body @ np.array([[c, s], [-s, c]])
-    return (rotated + np.asarray(state[:2], dtype=float)) * _CM
+    return body_to_world(polygon_body, np.asarray(state, dtype=float)) * _CM
 
 
 def plot_rollouts(

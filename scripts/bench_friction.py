@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from pushdata import get_shape
+from pushdata.planar import wrap_angle
 from pushdata.sim import PushSim
 from pushdata.sim.config import FRICTION_MODELS, SimConfig
 
@@ -30,7 +31,7 @@ def main() -> None:
             for theta in headings:
                 sim.set_state([0.55, 0.0, theta])
                 after = sim.push([p, 0.0, 0.05]).state_after
-                turns.append(math.degrees(math.remainder(after[2] - theta, 2 * math.pi)))
+                turns.append(math.degrees(wrap_angle(after[2] - theta)))
         print(f"{model:>17}: turn {np.round(turns, 2).tolist()} deg, spread {np.ptp(turns):.2f} deg")
 
 

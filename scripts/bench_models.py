@@ -30,6 +30,7 @@ import torch
 import pushmodels
 from pushdata.format.records import TrajectoryRecord
 from pushdata.format.writer import write_dataset
+from pushdata.planar import compose
 from pushdata.shapes import get_shape
 
 
@@ -50,9 +51,7 @@ def synthetic_dataset(path: Path, trajectories: int = 200, steps: int = 10, seed
             lever = shape.perimeter_points_body[p]
             dtheta = 8.0 * length * (lever[0] * direction[1] - lever[1] * direction[0])
             move_body = 0.7 * length * direction
-            c, s = math.cos(state[2]), math.sin(state[2])
-            nxt = state + np.array([c * move_body[0] - s * move_body[1], s * move_body[0] + c * move_body[1], dtheta])
-            nxt[2] = math.pi - (math.pi - nxt[2]) % (2 * math.pi)
+            nxt = compose(state, np.array([move_body[0], move_body[1], dtheta]))
             actions.append([p, phi, length])
             states.append(nxt)
             state = nxt

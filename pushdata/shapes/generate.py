@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from pushdata.errors import ConfigError, ShapeError
+from pushdata.planar import rotation_matrix
 from pushdata.shapes.shape import MAX_EXTENT_M, Shape
 
 __all__ = ["FAMILIES", "SIZE_RANGE_M", "MIN_REACHABLE_FRACTION", "MAX_COUNT", "random_shape", "random_shapes",
@@ -160,7 +161,7 @@ def random_shape(family: str, rng: np.random.Generator, *, name: str, **options:
     sampler = FAMILIES[_check_families([family])[0]]
     for _ in range(_MAX_REDRAWS):
         outline = sampler(rng)
-        outline = outline @ _rotation(rng.uniform(0, 2 * math.pi)).T
+        outline = outline @ rotation_matrix(rng.uniform(0, 2 * math.pi)).T
         size = rng.uniform(*SIZE_RANGE_M)
         outline = outline * (size / float((outline.max(0) - outline.min(0)).max()))
         try:
@@ -170,11 +171,6 @@ def random_shape(family: str, rng: np.random.Generator, *, name: str, **options:
         if shape.reachable.mean() >= MIN_REACHABLE_FRACTION and shape.extent.max() <= MAX_EXTENT_M:
             return shape
     raise ShapeError(f"could not draw a pushable {family!r} shape in {_MAX_REDRAWS} tries.")
-
-
-def _rotation(angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, -s], [s, c]])
 
 
 def random_shapes(count: int, seed: int, *, families: Sequence[str] | None = None, **options: Any) -> list[Shape]:
