@@ -15,6 +15,7 @@ from pathlib import Path
 
 import typer
 
+from pushctl._checks import FIGURE_SUFFIXES, check_output_file
 from pushctl._errors import user_errors
 from pushdata.shapes import get_shape, list_shapes
 from pushdata.shapes.plotting import plot_shape
@@ -40,9 +41,11 @@ def show_command(
     n_perimeter: int = typer.Option(None, help="Number of perimeter points n_p (default: the shape's)."),
 ) -> None:
     """Draw a shape with its clockwise-numbered perimeter points and outward normals."""
-    options = {"n_perimeter": n_perimeter} if n_perimeter else {}
+    options = {"n_perimeter": n_perimeter} if n_perimeter is not None else {}
+    if out is not None:
+        check_output_file(out, FIGURE_SUFFIXES, "a shape figure")
     resolved = get_shape(shape, **options)
-    path = out or Path(f"{resolved.name}.png")
+    path = check_output_file(out or Path(f"{resolved.name}.png"), FIGURE_SUFFIXES, "a shape figure")
     plot_shape(resolved, path)
     typer.echo(f"shape {resolved.name}: {resolved.n_perimeter} perimeter points "
                f"({int(resolved.reachable.sum())} reachable), wrote {path}")

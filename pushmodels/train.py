@@ -315,6 +315,7 @@ def train(
     *,
     callback: Callback | None = None,
     overwrite: bool = False,
+    allow_incomplete: bool = False,
 ) -> TrainResult:
     """Train ``config.model`` on a dataset file and write a checkpoint folder.
 
@@ -330,16 +331,43 @@ def train(
         callback: called with an :class:`EpochStats` after every epoch (the CLI draws its progress bar
             from it; the library prints nothing).
         overwrite: replace the checkpoint files of an existing folder.
+        allow_incomplete: train on a shard folder without a manifest (an interrupted build).
+
+    A failure (or Ctrl-C) before the checkpoint is complete removes the folder this call created.
 
     Raises:
-        DatasetError: the dataset cannot be read or has fewer than 2 trajectories.
+        DatasetError: the dataset cannot be read, is an incomplete shard folder, or has fewer than 2
+            trajectories.
         CheckpointError: ``out_dir`` is not empty.
         ConfigError: a bad device or model option.
     """
-    dataset = load_dataset(dataset_path)  # a missing or bad dataset fails before any folder is made
-    prepare_out_dir(out_dir, overwrite=overwrite)
-    split = _split(dataset, config)
+    dataset = load_dataset(dataset_path, allow_incomplete=allow_incomplete)  # fails before any folder is made
     device = resolve_device(config.device)
+    out = Path(out_dir)
+    created = [p for p in (out, *out.parents) if not p.exists()]  # the folders prepare_out_dir will make
+    prepare_out_dir(out_dir, overwrite=overwrite)
+    try:
+        return _train_into(config, dataset, out_dir, device, callback)
+    except BaseException:
+        _remove_unfinished(created)
+        raise
+
+
+def _remove_unfinished(created: list[Path]) -> None:
+    """Remove the folders this run created for a checkpoint it did not finish (staged files included)."""
+    if created:
+        for staged in created[0].glob(".*.partial"):
+            staged.unlink(missing_ok=True)
+    for folder in created:  # innermost first
+        try:
+            folder.rmdir()  # only when empty: never remove files this run did not write
+        except OSError:
+            return
+
+
+def _train_into(config: TrainConfig, dataset: Any, out_dir: str | Path, device: torch.device,
+                callback: Callback | None) -> TrainResult:
+    split = _split(dataset, config)
     with _torch_threads(config.num_threads), seeded(config.seed, device):
         model = create(config.model, dataset.shape, device=device, **config.model_config)
         history = fit(model, split.train, split.val, config, callback=callback)

@@ -71,3 +71,22 @@ def test_deeply_nested_config_is_refused(tmp_path: Path) -> None:
     (folder / CONFIG_FILE).write_text("[" * 100_000 + "]" * 100_000)
     with pytest.raises(CheckpointError, match="not valid JSON"):
         load_checkpoint(folder)
+
+
+def test_a_failed_training_leaves_no_empty_checkpoint_folder(tmp_path: Path) -> None:
+    import numpy as np
+
+    from pushdata import ConfigError, get_shape
+    from pushdata.format.records import TrajectoryRecord
+    from pushdata.format.writer import write_dataset
+
+    shape = get_shape("U")
+    rng = np.random.default_rng(0)
+    records = [TrajectoryRecord(np.c_[rng.uniform(0.4, 0.6, (4, 2)), rng.uniform(-3, 3, 4)],
+                                np.c_[rng.choice(shape.reachable_indices, 3), rng.uniform(-1, 1, 3),
+                                      rng.uniform(0, 0.1, 3)], "ok", k, k) for k in range(10)]
+    data = write_dataset(tmp_path / "d.h5", shape, records, seed=0, sim_config={}, collect_config={})
+    config = pushmodels.TrainConfig(model="deep", epochs=1, model_config={"hidden": [10**6]})
+    with pytest.raises(ConfigError, match="hidden width must be an integer in"):
+        pushmodels.train(config, data, tmp_path / "ck" / "deep-U")
+    assert not (tmp_path / "ck").exists()
