@@ -8,6 +8,8 @@ Subpackages, one job each:
 - :mod:`pushdata.format`: the dataset file format, readers (:func:`load`), writer, validation, shards.
 - :mod:`pushdata.collect`: seeded, resumable dataset builds on local workers or Ray.
 - :mod:`pushdata.tasks`: :class:`Task` files (start, goal, :class:`Box` obstacles, budget) and their registry.
+- :mod:`pushdata.planar`: the planar pose kernel (wrap, compose, invert, relative pose, body<->world points,
+  yaw from a quaternion, mean point distance); :mod:`pushmodels.planar` is its torch twin.
 
 This package never imports torch. The simulator and the collector (PyBullet) load on first use.
 """
