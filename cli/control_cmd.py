@@ -20,9 +20,12 @@ from typing import TYPE_CHECKING
 
 import typer
 
+from pushctl._checks import FIGURE_SUFFIXES, check_output_file, check_seed
 from pushctl._errors import user_errors
 from pushctl._progress import progress_bar
 from pushctl._tables import print_table
+from pushdata.errors import ConfigError
+from pushdata.shapes import list_shapes
 
 if TYPE_CHECKING:
     from pushcontrol.reproduce import RunRecord
@@ -45,11 +48,28 @@ def _set_threads(threads: int | None) -> None:
         torch.set_num_threads(threads)
 
 
+MAX_SAMPLES = 200_000
+"""Largest MPPI sample count K (the default is 3000; K x T pushes are predicted per planning step)."""
+MAX_HORIZON = 50
+MAX_START_NOISE_M = 0.1
+"""Largest start-position noise std: the workspace is 0.5 m x 0.7 m."""
+MAX_RUNS = 10_000
+
+
+def _check_range(option: str, value: float | None, low: float, high: float, unit: str = "") -> None:
+    if value is not None and not (math.isfinite(value) and low <= value <= high):
+        raise ConfigError(f"{option} {value}{unit} is outside [{low}, {high}]{unit}.")
+
+
 def _run_config(strategy: str, samples: int | None, horizon: int | None, lambda_: float | None, device: str,
                 start_noise: float = 0.0, angle_noise: float = 0.0) -> RunConfig:
     """The library's defaults (:func:`pushcontrol.run.default_mppi_config`) with the options given."""
     from pushcontrol.run import RunConfig, default_mppi_config
 
+    _check_range("--samples", samples, 1, MAX_SAMPLES)
+    _check_range("--horizon", horizon, 1, MAX_HORIZON)
+    _check_range("--start-noise", start_noise, 0.0, MAX_START_NOISE_M, unit=" m")
+    _check_range("--angle-noise", angle_noise, 0.0, math.pi, unit=" rad")
     given = {"num_samples": samples, "horizon": horizon, "lambda_": lambda_}
     mppi = default_mppi_config(discrete_strategy=strategy, device=device,
                                **{k: v for k, v in given.items() if v is not None})
@@ -99,6 +119,16 @@ def run_command(
     from pushcontrol.job import run_job
     from pushcontrol.tasks import get_task
 
+    check_seed(seed)
+    _check_range("--runs", runs, 1, MAX_RUNS)
+    if render is not None:
+        check_output_file(render, (".gif", ".mp4"), "an animation")
+    if plot is not None:
+        check_output_file(plot, FIGURE_SUFFIXES, "a plot")
+    if checkpoint is None and shape is not None and shape not in list_shapes():
+        raise ConfigError(f"the zoo has no pretrained model for shape {shape!r} (it covers "
+                          f"{', '.join(list_shapes())}); train one with `pushctl zoo train --model {model} "
+                          "--dataset <a dataset of this shape>` and pass its folder with --checkpoint.")
     _set_threads(threads)
     config = _run_config(strategy, samples, horizon, lambda_, device, start_noise, angle_noise)
 
@@ -150,6 +180,8 @@ def bench_command(
     paper's."""
     from pushcontrol.reproduce import MODEL_COLUMNS, ReproduceConfig, reproduce
 
+    check_seed(seed)
+    _check_range("--runs", runs, 1, MAX_RUNS)
     _set_threads(threads)
     config = ReproduceConfig(tasks=_split(tasks), shapes=_split(shapes), models=_split(models), runs=runs, seed=seed,
                              run=_run_config(strategy, samples, horizon, lambda_, device))

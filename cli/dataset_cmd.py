@@ -26,11 +26,15 @@ import typer
 from pushctl._errors import user_errors
 from pushctl._progress import progress_bar
 from pushctl._tables import print_fields
-from pushdata.collect import CollectConfig
-from pushdata.io import load
+from pushdata.collect.trajectory import CollectConfig
+from pushdata.errors import ConfigError
+from pushdata.format.loader import load
 from pushdata.shapes import get_shape
 
 app = typer.Typer(help="Build, inspect and validate pushing datasets.", no_args_is_help=True)
+
+_SHAPE_FILE_SUFFIXES = {".json", ".stl", ".obj", ".ply"}
+_ALLOW_INCOMPLETE_HELP = "Accept a shard folder without a manifest (an interrupted build) as what it holds."
 
 
 @app.command("build")
@@ -53,11 +57,13 @@ def build_command(
 
     Interrupted builds resume: run the same command again and only the missing shards are collected.
     """
-    from pushdata.config import SimConfig
-    from pushdata.shards import build_dataset
+    from pushdata.collect.build import build_dataset
+    from pushdata.sim.config import SimConfig
 
+    config = CollectConfig(trajectories=trajectories, steps=steps, seed=seed, workers=workers)  # cheap checks first
+    if shard_size is not None and shard_size < 1:
+        raise ConfigError(f"--shard-size {shard_size} must be at least 1 (leave it out for one .h5 file).")
     shapes = [get_shape(spec) for spec in _expand_shape_specs(shape)]
-    config = CollectConfig(trajectories=trajectories, steps=steps, seed=seed, workers=workers)
     command = "pushctl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else ""
     for resolved in shapes:
         target = _target(out, resolved.name, several=len(shapes) > 1, sharded=shard_size is not None)
@@ -89,7 +95,11 @@ def _expand_shape_specs(specs: list[str]) -> list[str]:
     for spec in specs:
         path = Path(spec)
         if path.is_dir():
-            expanded += sorted(str(p) for p in path.iterdir() if p.suffix.lower() in {".json", ".stl", ".obj", ".ply"})
+            found = sorted(str(p) for p in path.iterdir() if p.suffix.lower() in _SHAPE_FILE_SUFFIXES)
+            if not found:
+                raise ConfigError(f"--shape {spec!r} is a folder without shape files "
+                                  f"({', '.join(sorted(_SHAPE_FILE_SUFFIXES))}); nothing to build.")
+            expanded += found
         else:
             expanded.append(spec)
     return expanded
@@ -108,9 +118,10 @@ def _target(out: Path | None, shape_name: str, *, several: bool, sharded: bool) 
 def info_command(
     path: Path = typer.Argument(..., help="A dataset file."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
+    allow_incomplete: bool = typer.Option(False, help=_ALLOW_INCOMPLETE_HELP),
 ) -> None:
     """Print a readable summary of a dataset file."""
-    summary = load(path).summary()
+    summary = load(path, allow_incomplete=allow_incomplete).summary()
     if as_json:
         typer.echo(json.dumps(summary, indent=2))
         return
@@ -162,9 +173,13 @@ def _info_fields(summary: dict[str, Any]) -> list[tuple[str, str]]:
 
 @app.command("validate")
 @user_errors
-def validate_command(path: Path = typer.Argument(..., help="A dataset file.")) -> None:
-    """Check a dataset's schema version, shapes, dtypes, finiteness and bounds; exit 1 if invalid."""
-    ds = load(path, validate=False)
+def validate_command(
+    path: Path = typer.Argument(..., help="A dataset file or shard folder."),
+    allow_incomplete: bool = typer.Option(False, help=_ALLOW_INCOMPLETE_HELP),
+) -> None:
+    """Check a dataset's schema version, shapes, dtypes, finiteness and bounds, and a shard folder against its
+    manifest (SHA-256 of every shard); exit 1 if invalid."""
+    ds = load(path, validate=False, allow_incomplete=allow_incomplete)
     problems = ds.validation_problems()
     if problems:
         for problem in problems:
@@ -182,7 +197,7 @@ def upgrade_command(
     overwrite: bool = typer.Option(False, help="Replace an existing output file."),
 ) -> None:
     """Convert an old-schema dataset to the current schema (the old file is kept)."""
-    from pushdata.migrate import upgrade_file
+    from pushdata.format.migrate import upgrade_file
 
     new = upgrade_file(path, out, overwrite=overwrite)
     typer.echo(f"wrote {new}")
@@ -194,10 +209,11 @@ def merge_command(
     inputs: list[Path] = typer.Argument(..., help="Dataset files and/or shard folders of one shape."),
     out: Path = typer.Option(..., "--out", "-o", help="The merged .h5 file."),
     overwrite: bool = typer.Option(False, help="Replace an existing output file."),
+    allow_incomplete: bool = typer.Option(False, help=_ALLOW_INCOMPLETE_HELP),
 ) -> None:
     """Join datasets or shards of the same shape, schema and simulator settings into one file."""
-    from pushdata.shards import merge_datasets
+    from pushdata.format.merge import merge_datasets
 
-    path = merge_datasets(inputs, out, overwrite=overwrite)
+    path = merge_datasets(inputs, out, overwrite=overwrite, allow_incomplete=allow_incomplete)
     ds = load(path)
     typer.echo(f"wrote {path}: {ds.n_trajectories} trajectories, {ds.n_transitions} transitions")

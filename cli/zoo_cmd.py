@@ -66,16 +66,20 @@ def train_command(
     early_stopping: int = typer.Option(None, help="Stop after this many epochs without improvement."),
     device: str = typer.Option("cpu", help="torch device, e.g. cpu or cuda."),
     overwrite: bool = typer.Option(False, help="Replace an existing checkpoint folder."),
+    allow_incomplete: bool = typer.Option(False, help="Train on a shard folder without a manifest (an "
+                                          "interrupted build)."),
 ) -> None:
     """Train a dynamics model with the pose loss and write a checkpoint folder."""
     import pushmodels
-    from pushdata.io import load
+    from pushdata.format.loader import load
     from pushmodels.checkpoint import check_out_dir
+    from pushmodels.devices import resolve_device
 
     config = pushmodels.TrainConfig(model=model, epochs=epochs, batch_size=batch_size, lr=lr,
                                     val_fraction=val_fraction, split_seed=split_seed, seed=seed,
                                     early_stopping=early_stopping, device=device)
-    shape_name = load(dataset, validate=False).shape.name
+    resolve_device(device)  # before any folder or progress bar
+    shape_name = load(dataset, validate=False, allow_incomplete=allow_incomplete).shape.name
     target = out or Path("checkpoints") / f"{model}-{shape_name}"
     check_out_dir(target, overwrite=overwrite)  # refuse before the progress bar starts
     with progress_bar(f"{model}-{shape_name}", total=config.resolved_epochs()) as bar:
@@ -83,7 +87,8 @@ def train_command(
             bar.advance(info=f"train {stats.train_loss_m * 1e3:.2f} mm  val {stats.val_loss_m * 1e3:.2f} mm  "
                              f"best {stats.best_val_loss_m * 1e3:.2f} mm  lr {stats.lr:.1e}")
 
-        result = pushmodels.train(config, dataset, target, callback=on_epoch, overwrite=overwrite)
+        result = pushmodels.train(config, dataset, target, callback=on_epoch, overwrite=overwrite,
+                                  allow_incomplete=allow_incomplete)
     metrics = result.metrics
     typer.echo(f"wrote {result.out_dir}: best validation loss {metrics['best_val_loss_m'] * 1e3:.2f} mm per point "
                f"after {metrics['epochs_run']} epochs in {metrics['train_time_s']:.1f} s")
