@@ -5,10 +5,15 @@
 - :mod:`pushcontrol.action_space`: bounds and integer dimensions (:class:`ActionSpace`,
   :func:`push_action_space` for ``u = [p, phi, l]``).
 - :mod:`pushcontrol.tasks`: :class:`Task` files (TOML/JSON) and their registry (``forward``, ``rotate``,
-  ``obstacle``).
+  ``obstacle``), re-exported from :mod:`pushdata.tasks` (tasks are plain data, readable without torch).
 - :mod:`pushcontrol.costs`: batched goal / obstacle / workspace costs and :class:`TaskCost`.
 - :mod:`pushcontrol.metrics`: the success metric :func:`pose_distance` (numpy or torch).
-- :mod:`pushcontrol.run`: the closed loop :func:`run_task` (MPPI + :class:`pushdata.sim.PushSim`).
+- :mod:`pushcontrol.policy`: the :class:`Policy` protocol (``act(observation, info) -> action``) and
+  :class:`MPPIPolicy`, MPPI as one.
+- :mod:`pushcontrol.wrappers`: the task's collision rule as a Gymnasium wrapper of
+  :class:`pushdata.sim.env.PushEnv` (:class:`ObstacleContact`, :func:`closed_loop_env`).
+- :mod:`pushcontrol.run`: the closed loop: :func:`run_episode` runs any policy on the environment,
+  :func:`run_task` runs MPPI over a dynamics model on a :class:`pushdata.sim.PushSim`.
 - :mod:`pushcontrol.analytic`: :class:`KinematicPushModel`, a hand-written push model (no data needed).
 """
 
@@ -18,8 +23,10 @@ from pushcontrol.costs import CostWeights, TaskCost
 from pushcontrol.errors import TaskError
 from pushcontrol.metrics import PoseError, angle_error, pose_distance, pose_error, position_error
 from pushcontrol.mppi import DISCRETE_STRATEGIES, MPPI, MPPIConfig
-from pushcontrol.run import RunConfig, RunResult, default_mppi_config, run_task
+from pushcontrol.policy import MPPIPolicy, Policy
+from pushcontrol.run import RunConfig, RunResult, default_mppi_config, run_episode, run_task
 from pushcontrol.tasks import Obstacle, Task, get_task, list_tasks, load_task, register_task, save_task
+from pushcontrol.wrappers import ObstacleContact, closed_loop_env
 
 __all__ = [
     "ActionSpace",
@@ -29,6 +36,11 @@ __all__ = [
     "RunResult",
     "default_mppi_config",
     "run_task",
+    "run_episode",
+    "Policy",
+    "MPPIPolicy",
+    "ObstacleContact",
+    "closed_loop_env",
     "CostWeights",
     "TaskCost",
     "TaskError",

@@ -127,3 +127,19 @@ def test_rgb_array_render_and_obstacles_and_the_cloud() -> None:
         assert sim.obstacles == ()
     with pytest.raises(ConfigError, match="not the simulator's shape"), PushSim(pushdata.get_shape("U")) as sim:
         PushEnv("L", sim=sim)
+
+
+def test_flat_actions_for_single_box_agents() -> None:
+    from pushdata.sim.wrappers import FlatPushAction
+
+    env = FlatPushAction(gymnasium.make("pushctl/Push-v0", shape="L", task="forward"))
+    shape = env.unwrapped.shape
+    assert env.action_space.shape == (3,) and env.action_space.dtype == np.float32
+    np.testing.assert_array_equal(env.action([-1.0, -1.0, -1.0]), [shape.reachable_indices[0], -np.pi / 2, 0.0])
+    np.testing.assert_array_equal(env.action([1.0, 1.0, 1.0]), [shape.reachable_indices[-1], np.pi / 2, 0.1])
+    env.action_space.seed(0)
+    env.reset(seed=0)
+    for _ in range(5):
+        info = env.step(env.action_space.sample())[4]
+        assert info["outcome"] != "unreachable"
+    env.close()
