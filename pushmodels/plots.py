@@ -16,7 +16,7 @@ from pushdata.figures import new_axes, root_figure
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure, SubFigure
 
 __all__ = ["plot_loss_curve", "plot_comparison", "loss_curve_png", "comparison_png"]
 
@@ -79,7 +79,7 @@ def plot_comparison(
     *,
     reference_mm: float | None = None,
     reference_horizon_mm: Sequence[float] | None = None,
-    fig: Figure | None = None,
+    fig: Figure | SubFigure | None = None,
 ) -> Figure:
     """Left: one-step mean and 95th-percentile point error per model; right: rollout error per horizon step.
 
