@@ -64,7 +64,7 @@ def save_task(task: Task, path: str | Path) -> Path:
 
 def _to_toml(data: dict[str, Any]) -> str:
     """The (flat) task dict as TOML; floats use ``repr`` so they read back bit for bit."""
-    lines = [f"{key} = {_toml_value(data[key])}" for key in TASK_KEYS if key != "obstacles"]
+    lines = [f"{key} = {_toml_value(data[key])}" for key in TASK_KEYS if key != "obstacles" and key in data]
     for obstacle in data["obstacles"]:
         lines += ["", "[[obstacles]]"] + [f"{k} = {_toml_value(v)}" for k, v in obstacle.items()]
     return "\n".join(lines) + "\n"

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from pushdata.errors import ConfigError, TaskError
-from pushdata.planar import body_to_world, wrap_angle
+from pushdata.planar import body_to_world, mean_point_distance, wrap_angle
 from pushdata.shapes.shape import Shape
 from pushdata.sim.config import SimConfig
 from pushdata.sim.scene import Box, Workspace
@@ -27,8 +27,10 @@ __all__ = ["Task", "DEFAULT_WORKSPACE", "TASK_KEYS", "OBSTACLE_KEYS"]
 DEFAULT_WORKSPACE: Workspace = SimConfig().workspace
 """The region (m) the object's centre must stay in: the simulator's default workspace."""
 
-TASK_KEYS = ("name", "description", "start", "goal", "obstacles", "max_steps", "tolerance")
-"""Keys of a task file (and of :meth:`Task.to_dict`), in file order."""
+TASK_KEYS = ("name", "description", "start", "goal", "obstacles", "max_steps", "tolerance", "position_tolerance",
+             "angle_tolerance")
+"""Keys of a task file (and of :meth:`Task.to_dict`), in file order; the last two are optional."""
+_OPTIONAL = ("position_tolerance", "angle_tolerance")  # left out of to_dict when unset (None)
 OBSTACLE_KEYS = ("centre", "size", "yaw")
 """Keys of one ``[[obstacles]]`` table."""
 _REQUIRED = ("name", "start", "goal")
@@ -44,8 +46,11 @@ class Task:
         goal: ``[x, y, theta]`` goal pose (m, m, rad).
         obstacles: boxes the object must not touch (:class:`~pushdata.sim.scene.Box`).
         max_steps: step budget (number of pushes) before the run counts as failed.
-        tolerance: success when the mean cloud-point distance to the goal is at most this (m).
+        tolerance: success when the mean cloud-point distance to the goal is at most this (m), the paper's rule.
         description: one sentence for humans.
+        position_tolerance: if set, success also needs the centroid within this distance (m) of the goal's.
+        angle_tolerance: if set, success also needs the heading within this many **degrees** of the goal's.
+            A precise goal sets both (e.g. 0.01 m and 5 degrees); see :meth:`reached`.
 
     Raises:
         TaskError: any value of the wrong type or out of range, a pose outside the workspace or inside a box.
@@ -58,6 +63,8 @@ class Task:
     max_steps: int = 50
     tolerance: float = 0.05
     description: str = ""
+    position_tolerance: float | None = None
+    angle_tolerance: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.strip():
@@ -89,6 +96,46 @@ class Task:
         if not 0.0 < tolerance <= 0.5:
             raise TaskError(f"{where}: tolerance={tolerance!r} m must be in (0, 0.5].")
         object.__setattr__(self, "tolerance", tolerance)
+        for key, unit, top in (("position_tolerance", "m", 0.5), ("angle_tolerance", "degrees", 180.0)):
+            value = getattr(self, key)
+            if value is None:
+                continue
+            number = _number(f"{where}: {key}", value)
+            if not 0.0 < number <= top:
+                raise TaskError(f"{where}: {key}={value!r} {unit} must be in (0, {top:g}] (or left out).")
+            object.__setattr__(self, key, number)
+
+    @property
+    def precise(self) -> bool:
+        """Whether the task sets a position or angle tolerance on top of the paper's rule."""
+        return self.position_tolerance is not None or self.angle_tolerance is not None
+
+    def reached(self, cloud_body: Any, state: Any) -> bool:
+        """Whether a pose ``state`` ``(3,)`` meets the task's success rule.
+
+        Always: the mean distance of ``cloud_body`` ``(N, 2)`` placed at ``state`` and at the goal is at most
+        :attr:`tolerance` (the paper's rule, the only one by default). With :attr:`position_tolerance`: also the
+        centroid within it of the goal's; with :attr:`angle_tolerance`: also the heading within it (degrees).
+        """
+        pose = np.asarray(state, dtype=float).reshape(3)
+        goal = np.asarray(self.goal, dtype=float)
+        if float(mean_point_distance(cloud_body, pose, goal)) > self.tolerance:
+            return False
+        if self.position_tolerance is not None and float(np.hypot(*(pose[:2] - goal[:2]))) > self.position_tolerance:
+            return False
+        if self.angle_tolerance is not None and \
+                math.degrees(abs(float(wrap_angle(pose[2] - goal[2])))) > self.angle_tolerance:
+            return False
+        return True
+
+    def describe_tolerance(self) -> str:
+        """The success rule in words, e.g. ``"5 cm"`` or ``"5 cm, 1 cm, 5 deg"`` (point, position, angle)."""
+        parts = [f"{self.tolerance * 100:g} cm"]
+        if self.position_tolerance is not None:
+            parts.append(f"position {self.position_tolerance * 100:g} cm")
+        if self.angle_tolerance is not None:
+            parts.append(f"angle {self.angle_tolerance:g} deg")
+        return ", ".join(parts)
 
     def check_shape(self, shape: Shape) -> None:
         """Raise :class:`TaskError` when ``shape`` at the start or goal pose overlaps an obstacle."""
@@ -114,6 +161,7 @@ class Task:
             "max_steps": self.max_steps,
             "tolerance": self.tolerance,
             "obstacles": [o.to_dict() for o in self.obstacles],
+            **{key: getattr(self, key) for key in _OPTIONAL if getattr(self, key) is not None},
         }
 
     @classmethod
@@ -122,7 +170,7 @@ class Task:
 
         Args:
             data: keys ``name``, ``start``, ``goal`` (required), ``description``, ``obstacles``,
-                ``max_steps``, ``tolerance``.
+                ``max_steps``, ``tolerance``, ``position_tolerance`` (m), ``angle_tolerance`` (degrees).
             source: where the dict came from, quoted in error messages (e.g. the file path).
 
         Raises:
