@@ -96,11 +96,11 @@ def plot_comparison(
     Returns:
         The figure drawn on (the root figure of ``fig``).
     """
-    new = fig is None
+    new: Figure | None = None
     if fig is None:
         from matplotlib.figure import Figure
 
-        fig = Figure(figsize=(10.0, 4.0), dpi=_DPI)
+        fig = new = Figure(figsize=(10.0, 4.0), dpi=_DPI)
     left, right = fig.subplots(1, 2)
     positions = range(len(names))
     left.bar([i - 0.2 for i in positions], one_step_mm, width=0.4, label="mean")
@@ -120,8 +120,8 @@ def plot_comparison(
     right.set_yscale("log")
     right.grid(True, which="both", alpha=0.3)
     right.legend()
-    if new:
-        fig.tight_layout()
+    if new is not None:
+        new.tight_layout()
     return root_figure(left)
 
 
