@@ -123,3 +123,18 @@ def test_kill_9_of_a_two_worker_build_leaves_no_worker_running(tmp_path: Path) -
     while time.time() < deadline and any(_alive(w) for w in workers):
         time.sleep(0.2)
     assert not [w for w in workers if _alive(w)]
+
+
+@pytest.mark.slow
+def test_sigterm_ends_a_build_with_one_line(tmp_path: Path) -> None:
+    command = [sys.executable, "-m", "pushctl.main", "dataset", "build", "--shape", "U", "--trajectories", "40",
+               "--steps", "10", "--workers", "1", "--shard-size", "1", "--out", "t"]
+    process = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not list((tmp_path / "t").glob("U-*.h5")):
+        time.sleep(0.1)
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=30)
+    assert process.returncode == 143
+    assert stderr.strip().splitlines()[-1] == "Terminated; files already written are intact."
+    assert not (tmp_path / "t" / LOCK_NAME).exists()
