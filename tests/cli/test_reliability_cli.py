@@ -165,3 +165,22 @@ def test_merge_of_a_file_with_itself_is_refused(one_error_line: ErrorLine) -> No
         line = one_error_line(runner.invoke(app, ["dataset", "merge", *inputs, "--out", "two.h5"]))
         assert "same seed and start" in line and not Path("two.h5").exists()
     assert MANIFEST_NAME in os.listdir("f")
+
+
+def test_an_obstacle_limit_quotes_the_size_given_not_the_inflated_one(one_error_line: ErrorLine) -> None:
+    Path("big.toml").write_text('name = "big"\nstart = [0.5, -0.2, 0.0]\ngoal = [0.5, 0.2, 0.0]\nmax_steps = 10\n'
+                                'tolerance = 0.05\n[[obstacles]]\ncentre = [0.45, 0.0]\nsize = [1.2, 0.06]\n')
+    line = one_error_line(runner.invoke(app, ["control", "run", "--task", "big.toml", "--quiet"]))
+    assert "[1.2, 0.06]" in line and "1.28" not in line
+
+
+def test_a_dataset_whose_shape_name_is_a_path_is_refused_by_train(one_error_line: ErrorLine) -> None:
+    import h5py
+
+    _shards(Path("f"))
+    path = Path("f") / shard_name("U", 4, 0)
+    with h5py.File(path, "a") as f:
+        f.attrs["shape"] = json.dumps(dict(json.loads(f.attrs["shape"]), name="../../escaped"))
+    line = one_error_line(runner.invoke(app, ["zoo", "train", "--dataset", str(path), "--epochs", "1"]))
+    assert "is not allowed" in line
+    assert not Path("checkpoints").exists() and not Path("../escaped").exists()

@@ -138,3 +138,13 @@ def test_sigterm_ends_a_build_with_one_line(tmp_path: Path) -> None:
     assert process.returncode == 143
     assert stderr.strip().splitlines()[-1] == "Terminated; files already written are intact."
     assert not (tmp_path / "t" / LOCK_NAME).exists()
+
+
+def test_a_one_file_build_replaces_stale_shards_of_another_build_in_its_work_folder(tmp_path: Path) -> None:
+    build_dataset(SHAPE, tmp_path / "other", CollectConfig(trajectories=2, steps=1, seed=3), shard_size=1)
+    parts = tmp_path / ".out.h5.parts"
+    parts.mkdir()
+    for shard in (tmp_path / "other").glob("U-*.h5"):  # same names, other settings (steps=1)
+        shard.rename(parts / shard.name)
+    out = build_dataset(SHAPE, tmp_path / "out.h5", TINY, shard_size=1)
+    assert load(out).n_transitions == 4 and not parts.exists()
