@@ -4,6 +4,7 @@
   one trajectory on one simulator.
 - :mod:`~pushdata.collect.backends`: many trajectories on worker processes or Ray actors, in index order.
 - :mod:`~pushdata.collect.build`: a resumable build into one file or a folder of shards.
+- :mod:`~pushdata.collect.lock`: one build per output at a time (the lock names its holder).
 """
 
 from pushdata.collect.backends import BACKENDS, collect

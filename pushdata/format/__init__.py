@@ -4,7 +4,8 @@
 - :mod:`~pushdata.format.records`: :class:`TrajectoryRecord` (collector -> writer), :class:`Transitions`
   (readers -> users).
 - :mod:`~pushdata.format.writer`: atomic writes. :mod:`~pushdata.format.reader`: one file.
-  :mod:`~pushdata.format.sharded`: a folder of shards and its manifest. Both readers implement
+  :mod:`~pushdata.format.sharded`: a folder of shards, checked against its manifest
+  (:mod:`~pushdata.format.manifest`). Both readers implement
   :class:`~pushdata.format.protocol.DatasetLike`; :func:`load` opens either.
 - :mod:`~pushdata.format.validate`, :mod:`~pushdata.format.merge`, :mod:`~pushdata.format.migrate`.
 
