@@ -9,6 +9,7 @@ import pytest
 import torch
 
 from pushcontrol import DISCRETE_STRATEGIES, MPPI, ActionSpace, MPPIConfig
+from pushcontrol.action_space import nearest_allowed
 from pushcontrol.discrete import nearest_allowed_table
 from pushdata.errors import ConfigError
 
@@ -162,6 +163,16 @@ def test_nearest_allowed_table_wraps_for_circular_dimensions() -> None:
     mask = np.array([False, True, True, False, False, False, False, False])
     np.testing.assert_array_equal(nearest_allowed_table(mask, circular=False), [1, 1, 2, 2, 2, 2, 2, 2])
     np.testing.assert_array_equal(nearest_allowed_table(mask, circular=True), [1, 1, 2, 2, 2, 2, 1, 1])
+
+
+def test_nearest_allowed_is_one_rule_for_any_batch_of_offsets() -> None:
+    mask = np.array([True, False, False, True, False, False])
+    assert nearest_allowed(4, mask, circular=False) == 3
+    assert nearest_allowed(5, mask, circular=True) == 0  # around the circle: 5 neighbours 0
+    assert nearest_allowed(np.array([[1, 2], [4, 5]]), mask, circular=False).tolist() == [[0, 3], [3, 3]]
+    # offset 2 is as far from 1 as from 3: the tie goes to the lower one
+    assert nearest_allowed(np.arange(6), np.array([False, True, False, True, False, False]), False).tolist() == [
+        1, 1, 1, 3, 3, 3]
 
 
 def test_clip_gives_float64_actions_on_allowed_integers() -> None:
