@@ -3,7 +3,9 @@
 :func:`plot_runs` draws, in the world frame (cm): the workspace box (dashed), the task's obstacle boxes (grey),
 the goal footprint (green), the start footprint (outlined), and for every run the object's footprint after
 every push (faint, darker towards the end) with the path of its centroid; a run that failed is marked by a
-cross at its last pose. Like every plot function here it draws on the caller's axes (``ax=``) or a new
+cross at its last pose. With ``field=`` (a :class:`~pushcontrol.field.CostToGo`) the cost-to-go lies under it
+all, its smallest value over the headings per cell (blocked cells white). Like every plot function here it
+draws on the caller's axes (``ax=``) or a new
 pyplot-free figure, returns the figure and leaves matplotlib's backend alone (see :mod:`pushdata.figures`).
 """
 
@@ -25,6 +27,8 @@ from pushdata.shapes import Shape
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+
+    from pushcontrol.field import CostToGo
 
 __all__ = ["plot_runs", "check_plot_path", "PLOT_SUFFIXES"]
 
@@ -63,6 +67,7 @@ def plot_runs(
     workspace: tuple[Any, Any] | None = None,
     title: str | None = None,
     dpi: int = 130,
+    field: CostToGo | None = None,
 ) -> Figure:
     """Draw the runs of ``task`` from above; optionally save the figure to ``out`` (PNG, PDF or SVG by suffix).
 
@@ -75,6 +80,7 @@ def plot_runs(
         workspace: ``(low, high)`` corners (m) of the workspace box; the default simulator's by default.
         title: figure title (default: task, shape and the success count).
         dpi: resolution of the saved file.
+        field: draw this cost-to-go under the paths (its minimum over the headings, m).
 
     Returns:
         The figure drawn on (``ax``'s when given).
@@ -87,6 +93,8 @@ def plot_runs(
     def footprint(state: Any) -> np.ndarray:
         return body_to_world(shape.polygon_body, np.asarray(state, dtype=float)) * _CM
 
+    if field is not None:
+        _draw_field(ax, field)
     _draw_task(ax, task, footprint, low, high)
     for k, run in enumerate(runs):
         label = f"run {k + 1}" if len(runs) > 1 else None
@@ -115,6 +123,19 @@ def _draw_task(ax: Axes, task: Task, footprint: Callable[[Any], np.ndarray], low
                               label="goal"))
     ax.add_patch(PolygonPatch(footprint(np.array(task.start)), closed=True, fill=False, ec="k", lw=1.2, ls=":",
                               label="start"))
+
+
+def _draw_field(ax: Axes, field: CostToGo) -> None:
+    """The cost-to-go's minimum over headings per cell (m), as an image under everything else."""
+    values = np.min(np.where(np.isfinite(field.values), field.values, np.nan), axis=0, initial=np.inf,
+                    where=np.isfinite(field.values))
+    values = np.where(np.isfinite(values), values, np.nan)
+    _, ny, nx = field.values.shape
+    half = field.resolution / 2
+    extent = (np.array([field.low[0] - half, field.low[0] + (nx - 1) * field.resolution + half,
+                        field.low[1] - half, field.low[1] + (ny - 1) * field.resolution + half]) * _CM)
+    image = ax.imshow(values, origin="lower", extent=tuple(extent), cmap="viridis", alpha=0.55, zorder=0)
+    root_figure(ax).colorbar(image, ax=ax, shrink=0.6, label="cost-to-go [m]")
 
 
 def _draw_run(ax: Axes, run: RunResult, footprint: Callable[[Any], np.ndarray], colour: str,
