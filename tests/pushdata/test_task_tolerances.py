@@ -41,7 +41,7 @@ def test_tolerances_round_trip_through_files(tmp_path: Path, suffix: str) -> Non
     assert Task.from_dict(task.to_dict()) == task
     assert load_task(save_task(task, tmp_path / f"p{suffix}")) == task
     assert "position_tolerance" not in _task().to_dict()  # unset: left out, old files stay byte-identical
-    assert get_task("forward_precise").position_tolerance == 0.01
+    assert get_task("precise_forward").position_tolerance == 0.01
 
 
 @pytest.mark.parametrize(("key", "value", "match"), [
