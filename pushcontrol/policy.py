@@ -103,10 +103,10 @@ class MPPIPolicy:
                  refusal_penalty: float, cost: PlannerCost | None = None) -> None:
         self.space = push_action_space(shape, bounds)
         dtype = torch.float64 if mppi.dtype == "float64" else torch.float32
-        if cost is None:
-            cost = PlannerCost(TaskCost(task, shape, weights, device=mppi.device, dtype=dtype, workspace=workspace))
-        self._refusals = RefusalPenalty(cost, refusal_penalty)
-        self.controller = MPPI(model, self._refusals, self.space, mppi, terminal_cost=cost.terminal)
+        planner_cost: TaskCost | PlannerCost = cost if cost is not None else TaskCost(
+            task, shape, weights, device=mppi.device, dtype=dtype, workspace=workspace)
+        self._refusals = RefusalPenalty(planner_cost, refusal_penalty)
+        self.controller = MPPI(model, self._refusals, self.space, mppi, terminal_cost=planner_cost.terminal)
         self._last: np.ndarray | None = None
 
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> np.ndarray:

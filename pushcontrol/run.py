@@ -6,7 +6,8 @@ collision rule and step budget (:func:`pushcontrol.wrappers.closed_loop_env`), a
 (:class:`~pushcontrol.costs.TaskCost`); :func:`run_episode` then runs any :class:`~pushcontrol.policy.Policy`
 (``act(observation, info) -> action``) against such an environment until success or the step budget:
 
-1. if the measured pose is within ``task.tolerance`` of the goal (mean cloud-point distance), stop: success;
+1. if the measured pose is within ``task.tolerance`` of the goal (mean cloud-point distance; and within the
+   task's ``position_tolerance`` / ``angle_tolerance`` when it sets them, :meth:`Task.reached`), stop: success;
 2. the policy plans from the measured state (MPPI: its first action);
 3. the environment executes the push (:meth:`pushdata.sim.PushSim.push`) and measures the new state.
 
@@ -48,10 +49,11 @@ from typing import Any
 import numpy as np
 import torch
 
-from pushcontrol.costs import CostWeights
+from pushcontrol.costs import CostWeights, TaskCost
 from pushcontrol.errors import TaskError
 from pushcontrol.metrics import PoseError, pose_distance, pose_error
 from pushcontrol.mppi import MPPIConfig
+from pushcontrol.navigation import NavigationConfig, NullPushes, PlannerCost, ProgressRecovery, task_field
 from pushcontrol.policy import MPPIPolicy, Policy
 from pushcontrol.tasks import Task
 from pushcontrol.wrappers import CONTACT_TOLERANCE, closed_loop_env
@@ -101,6 +103,8 @@ class RunConfig:
             drawn from a generator seeded with ``mppi.seed``; ``(0, 0)`` starts exactly at ``task.start``.
         refusal_penalty: cost added to a first action at a push point the simulator refused from the
             current pose (cost units: metres of goal distance).
+        navigation: the obstacle field, the recovery from stalls and the null-push rules
+            (:mod:`pushcontrol.navigation`); the field is built only for tasks with obstacles.
     """
 
     mppi: MPPIConfig = field(default_factory=default_mppi_config)
@@ -112,6 +116,7 @@ class RunConfig:
     obstacle_height: float = 0.05
     start_noise: tuple[float, float] = (0.0, 0.0)
     refusal_penalty: float = 10.0
+    navigation: NavigationConfig = field(default_factory=NavigationConfig)
 
     def __post_init__(self) -> None:
         noise = tuple(float(v) for v in np.asarray(self.start_noise, dtype=float).reshape(-1))
@@ -129,7 +134,8 @@ class RunConfig:
         return {"mppi": self.mppi.to_dict(), "weights": self.weights.to_dict(), "max_phi": self.max_phi,
                 "max_push_length": self.max_push_length, "stop_on_collision": self.stop_on_collision,
                 "physical_obstacles": self.physical_obstacles, "obstacle_height": self.obstacle_height,
-                "start_noise": list(self.start_noise), "refusal_penalty": self.refusal_penalty}
+                "start_noise": list(self.start_noise), "refusal_penalty": self.refusal_penalty,
+                "navigation": self.navigation.to_dict()}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> RunConfig:
@@ -142,6 +148,8 @@ class RunConfig:
             kwargs["weights"] = CostWeights.from_dict(kwargs["weights"])
         if "start_noise" in kwargs:
             kwargs["start_noise"] = tuple(kwargs["start_noise"])
+        if "navigation" in kwargs:
+            kwargs["navigation"] = NavigationConfig.from_dict(kwargs["navigation"])
         return cls(**kwargs)
 
 
@@ -155,8 +163,9 @@ class StepEvent:
         distance: mean cloud-point distance to the goal (m).
         action: ``(3,)`` the push just attempted (``None`` at step 0).
         planning_seconds: wall time MPPI took to plan that push (0 at step 0).
-        outcome: ``"start"``, ``"pushed"``, a refusal reason (``"ik_failed"``, ...), or the reason that ended
-            the run (``"success"``, ``"collision"``, ``"off_table"``, ...).
+        outcome: ``"start"``, ``"pushed"``, ``"null_push"`` (executed, but the object did not move:
+            :class:`~pushcontrol.navigation.NullPushes`), a refusal reason (``"ik_failed"``, ...), or the reason
+            that ended the run (``"success"``, ``"collision"``, ``"off_table"``, ...).
     """
 
     step: int
@@ -184,6 +193,10 @@ class RunResult:
         final_error: distance / position / angle errors of the last pose.
         planning_seconds: wall time spent in MPPI. sim_seconds: wall time spent in the simulator.
         seed: the MPPI seed of the run.
+        null_pushes: executed pushes after which the object had not moved (``"null_push"`` outcomes).
+        recoveries: waypoints the stall recovery set (:class:`~pushcontrol.navigation.ProgressRecovery`).
+        tolerance: the success rule used, in words (:meth:`Task.describe_tolerance
+            <pushdata.tasks.Task.describe_tolerance>`).
     """
 
     task: str
@@ -200,6 +213,9 @@ class RunResult:
     planning_seconds: float
     sim_seconds: float
     seed: int = 0
+    null_pushes: int = 0
+    recoveries: int = 0
+    tolerance: str = ""
 
     @property
     def mean_planning_ms(self) -> float:
@@ -253,11 +269,20 @@ def run_task(
     env = PushEnv(task=task, sim=sim, physical_obstacles=config.physical_obstacles,
                   obstacle_height=config.obstacle_height, start_noise=config.start_noise)
     env.on_physics_step = on_physics_step
-    policy = MPPIPolicy(model, task, sim.shape, mppi=config.mppi, weights=config.weights,
-                        bounds=_planner_bounds(sim.action_bounds, config), workspace=sim.config.workspace,
-                        refusal_penalty=config.refusal_penalty)
-    wrapped = closed_loop_env(env, stop_on_collision=config.stop_on_collision)
-    return run_episode(wrapped, policy, seed=int(config.mppi.seed), callback=callback)
+    shape, workspace, nav = sim.shape, sim.config.workspace, config.navigation
+    dtype = torch.float64 if config.mppi.dtype == "float64" else torch.float32
+    task_cost = TaskCost(task, shape, config.weights, device=config.mppi.device, dtype=dtype, workspace=workspace)
+    cost_field = task_field(task, shape, nav.field, workspace) if task.obstacles and nav.field is not None else None
+    cost = PlannerCost(task_cost, cost_field, min_push_length=nav.min_push_length,
+                       short_push_penalty=nav.short_push_penalty, workspace=workspace)
+    mppi_policy = MPPIPolicy(model, task, shape, mppi=config.mppi, weights=config.weights,
+                             bounds=_planner_bounds(sim.action_bounds, config), workspace=workspace,
+                             refusal_penalty=config.refusal_penalty, cost=cost)
+    policy: Policy = mppi_policy if cost_field is None else ProgressRecovery(mppi_policy, cost, cost_field, shape, nav)
+    wrapped = NullPushes(closed_loop_env(env, stop_on_collision=config.stop_on_collision),
+                         distance=nav.null_push_distance, angle=nav.null_push_angle)
+    result = run_episode(wrapped, policy, seed=int(config.mppi.seed), callback=callback)
+    return dataclasses.replace(result, recoveries=int(getattr(policy, "recoveries", 0)))
 
 
 def run_episode(
@@ -368,7 +393,7 @@ class _Record:
         self.env = env
         self.states: list[np.ndarray] = []
         self.actions: list[np.ndarray] = []
-        self.refused = self.collisions = 0
+        self.refused = self.collisions = self.null_pushes = 0
         self.planning = self.simulating = 0.0
 
     def start(self, info: dict[str, Any]) -> None:
@@ -378,6 +403,7 @@ class _Record:
         self.actions.append(action)
         self.states.append(np.asarray(info["state"], dtype=float))
         self.refused += bool(info["refused"])
+        self.null_pushes += bool(info.get("null_push", False))
         self.collisions += bool(info.get("collision", False))
         self.planning += plan_seconds
         self.simulating += sim_seconds
@@ -390,7 +416,8 @@ class _Record:
             steps=len(self.actions), states=states, actions=np.array(self.actions).reshape(-1, 3),
             distances=np.asarray(pose_distance(shape.cloud_body, states, goal)), refused=self.refused,
             collisions=self.collisions, final_error=pose_error(shape.cloud_body, states[-1], goal),
-            planning_seconds=self.planning, sim_seconds=self.simulating, seed=seed,
+            planning_seconds=self.planning, sim_seconds=self.simulating, seed=seed, null_pushes=self.null_pushes,
+            tolerance=self.env.task.describe_tolerance(),
         )
 
 
