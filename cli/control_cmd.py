@@ -9,6 +9,7 @@ Examples::
     pushctl control run --task my_task.toml --checkpoint checkpoints/deep-U --strategy round
     pushctl control bench --out results/ --overwrite               # Tables I-III: 3 x 3 x 2 cells x 5 runs
     pushctl reproduce --tasks forward --shapes U --runs 2          # the same command, shorter
+    pushctl control scenes --scenes 30 --scene-seed 0 --out results/scenes   # random scenes behind obstacles
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from pushdata.shapes import list_shapes
 if TYPE_CHECKING:
     from pushcontrol.reproduce import RunRecord
     from pushcontrol.run import RunConfig, StepEvent
+    from pushcontrol.scenes import SceneRecord
 
 app = typer.Typer(help="Closed-loop MPPI pushing in the simulator; the paper's Tables I-III.", no_args_is_help=True)
 
@@ -86,8 +88,8 @@ def tasks_command() -> None:
     for name in list_tasks():
         task = get_task(name)
         rows.append((name, str([round(v, 3) for v in task.start]), str([round(v, 3) for v in task.goal]),
-                     len(task.obstacles), task.max_steps, task.tolerance, task.description))
-    print_table("tasks", ["name", "start [x, y, theta]", "goal", "obstacles", "max steps", "tolerance [m]",
+                     len(task.obstacles), task.max_steps, task.describe_tolerance(), task.description))
+    print_table("tasks", ["name", "start [x, y, theta]", "goal", "obstacles", "max steps", "success within",
                           "summary"], rows)
 
 
@@ -150,10 +152,11 @@ def run_command(
         typer.echo(json.dumps([r.to_dict() for r in results], indent=2))
         return
     rows = [(i + 1, r.seed, r.steps, "yes" if r.success else "no", r.reason, r.final_error.distance * 100,
-             r.final_error.position * 100, math.degrees(r.final_error.angle), r.mean_planning_ms)
+             r.final_error.position * 100, math.degrees(r.final_error.angle), r.null_pushes, r.mean_planning_ms)
             for i, r in enumerate(results)]
-    print_table(title, ["run", "seed", "steps", "success", "reason", "point error [cm]", "position error [cm]",
-                        "angle error [deg]", "planning [ms/step]"], rows)
+    print_table(f"{title} (success within {results[0].tolerance})", ["run", "seed", "steps", "success", "reason",
+                "point error [cm]", "position error [cm]", "angle error [deg]", "null pushes",
+                "planning [ms/step]"], rows)
     steps = [r.steps for r in results if r.success]
     mean_steps = f"{sum(steps) / len(steps):.2f} steps on average over the successful runs" if steps else "no success"
     typer.echo(f"{title}: {job.successes}/{len(results)} runs reached the goal; {mean_steps}")
@@ -201,6 +204,42 @@ def bench_command(
     for path in result.files.values():
         typer.echo(f"wrote {path}")
     typer.echo(f"{result.successes}/{len(result.records)} runs reached the goal in {result.wall_seconds:.0f} s")
+
+
+@app.command("scenes")
+@user_errors
+def scenes_command(
+    scenes: int = typer.Option(30, help="Random scenes per shape (the goal behind 1-4 boxes, checked solvable)."),
+    scene_seed: int = typer.Option(0, help="Seed of the scene series (scene i: SeedSequence([seed, i]))."),
+    shapes: str = typer.Option("U,L,M", help="Comma-separated shapes (zoo models <model>-<shape> must exist)."),
+    models: str = typer.Option("deep", help="Comma-separated zoo architectures."),
+    threads: int = typer.Option(1, help="torch CPU threads for planning."),
+    out: Path = typer.Option(Path("results/scenes"), "--out", "-o", help="Folder for scenes.md/.csv/.json/.png."),
+) -> None:
+    """Benchmark on seeded random scenes: success, steps and planning time per shape and model, and a figure."""
+    from pushcontrol.scenes import run_scenes, summarize_scenes, write_scene_results
+
+    check_seed(scene_seed)
+    _check_range("--scenes", scenes, 1, MAX_RUNS)
+    _set_threads(threads)
+    shape_names, model_names = _split(shapes), _split(models)
+    total = scenes * len(shape_names) * len(model_names)
+    with progress_bar("random scenes") as bar:
+        def on_run(record: SceneRecord) -> None:
+            if not bar.started:
+                bar.start(total)
+            outcome = f"{record.steps} steps" if record.success else record.reason
+            bar.advance(info=f"{record.model}-{record.shape} scene {record.scene}: {outcome}")
+
+        records, kept = run_scenes(shape_names, model_names, scenes, scene_seed, progress=on_run)
+    header = f"`pushctl control scenes --scenes {scenes} --scene-seed {scene_seed} --shapes {shapes} --models {models}`"
+    paths = write_scene_results(records, kept, out, header=header)
+    rows = [(r["shape"], r["model"], f"{r['successes']}/{r['runs']}", r["mean_steps"], r["mean_planning_ms"],
+             r["null_pushes"], r["recoveries"]) for r in summarize_scenes(records)]
+    print_table("random scenes", ["shape", "model", "success", "mean steps", "planning [ms/step]", "null pushes",
+                                  "recoveries"], rows)
+    for path in paths.values():
+        typer.echo(f"wrote {path}")
 
 
 def _split(text: str) -> tuple[str, ...]:

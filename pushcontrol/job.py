@@ -66,6 +66,7 @@ def run_job(
     """
     from contextlib import nullcontext
 
+    from pushcontrol.navigation import task_field
     from pushcontrol.plotting import check_plot_path, plot_runs
     from pushcontrol.render import Recorder, check_animation_path
     from pushcontrol.reproduce import load_dynamics
@@ -91,6 +92,9 @@ def run_job(
                 animation, frames = recorder.save(render_path), len(recorder.frames)
         workspace = (sim.config.workspace_low, sim.config.workspace_high)
     if plot_path is not None:
-        plot_runs(results, task, pushed, plot_path, workspace=workspace)
+        navigation = config.navigation.field
+        field = (task_field(task, pushed, navigation, sim.config.workspace)  # cached: the runs' own field
+                 if task.obstacles and navigation is not None else None)
+        plot_runs(results, task, pushed, plot_path, workspace=workspace, field=field)
     written = plot_path
     return JobResult(results=results, title=title, shape=pushed, animation=animation, frames=frames, plot=written)
