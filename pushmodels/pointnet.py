@@ -47,6 +47,12 @@ ARC_OFFSETS_M = (-0.04, -0.02, -0.01, 0.01, 0.02, 0.04)
 """Arc-length offsets (m, clockwise positive) of the outline points around the contact that enter the input."""
 TOKEN_SIZE = 5
 """Per-point encoder input: ``x, y`` (m), ``n_x, n_y`` (outward normal, 0 inside) and 1 for interior points."""
+RAY_ANGLES = (-1.0, -0.5, 0.0, 0.5, 1.0)
+"""Directions (rad from the outward normal, counter-clockwise positive) of the rays cast from each contact."""
+RAY_LENGTH_M = 0.12
+"""Longest ray (m): free space farther than this counts as open."""
+N_VECTOR_COLUMNS = 4 + 2 * 6
+"""Leading per-point columns that are (x, y) vector pairs (c, n, the arc offsets); the rays follow."""
 N_PUSH_FEATURES = 10
 """Per-push features: d_x, d_y, l, c x d, c . d, cos phi, sin phi, l d_x, l d_y, l (c x d)."""
 _GLOBAL_SCALE = (0.01, 0.05)  # m^2 and m: area and radius of gyration are divided by these
@@ -68,15 +74,39 @@ def _points_at_arc(polygon: np.ndarray, arc: np.ndarray) -> tuple[np.ndarray, np
 def static_rows(polygon: np.ndarray, arcs: np.ndarray) -> np.ndarray:
     """Per-point input rows at arc lengths ``arcs`` (m, clockwise from vertex 0) of a clockwise polygon.
 
-    Each row is ``[c_x, c_y, n_x, n_y]`` followed by the offsets from ``c`` of the outline points at
-    :data:`ARC_OFFSETS_M` around it, body frame, metres.
+    Each row is ``[c_x, c_y, n_x, n_y]``, then the offsets from ``c`` of the outline points at
+    :data:`ARC_OFFSETS_M` around it (body frame, metres), then the free lengths of rays cast outwards at
+    :data:`RAY_ANGLES` from the normal (m, see :func:`_ray_lengths`).
     """
     points, normals = _points_at_arc(polygon, arcs)
     columns = [points, normals]
     for offset in ARC_OFFSETS_M:
         around, _ = _points_at_arc(polygon, arcs + offset)
         columns.append(around - points)
+    columns.append(_ray_lengths(polygon, points, normals))
     return np.concatenate(columns, axis=1)
+
+
+def _ray_lengths(polygon: np.ndarray, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Free distance (m, capped at :data:`RAY_LENGTH_M`) from each contact outwards along :data:`RAY_ANGLES`.
+
+    Short rays mean the contact lies in a notch or an inner corner, where the rod meets more of the body
+    than the contact point (it can be trapped and carry the object along).
+    """
+    import shapely
+
+    body = shapely.Polygon(polygon)
+    boundary = body.exterior
+    start = points + 1e-4 * normals
+    out = np.empty((len(points), len(RAY_ANGLES)))
+    for k, angle in enumerate(RAY_ANGLES):
+        c, s = math.cos(angle), math.sin(angle)
+        direction = np.stack([c * normals[:, 0] - s * normals[:, 1], s * normals[:, 0] + c * normals[:, 1]], axis=1)
+        rays = shapely.linestrings(np.stack([start, start + RAY_LENGTH_M * direction], axis=1))
+        hits = shapely.intersection(rays, boundary)
+        distance = shapely.distance(shapely.points(start), hits)
+        out[:, k] = np.where(shapely.is_empty(hits), RAY_LENGTH_M, np.nan_to_num(distance, nan=RAY_LENGTH_M))
+    return np.minimum(out, RAY_LENGTH_M)
 
 
 def shape_tables(shape: Shape) -> dict[str, np.ndarray]:
@@ -84,8 +114,9 @@ def shape_tables(shape: Shape) -> dict[str, np.ndarray]:
 
     Returns:
         ``outline`` ``(N_OUTLINE + n_cloud, 5)`` tokens: the outline samples ``[x, y, n_x, n_y, 0]`` and the
-        body cloud ``[x, y, 0, 0, 1]`` (area-uniform interior points: where the table's friction acts); ``static`` ``(n_p, 4 + 2 * len(ARC_OFFSETS_M))``:
-        per perimeter point ``c``, ``n`` and the offsets of the outline points around it from ``c`` (m);
+        body cloud ``[x, y, 0, 0, 1]`` (area-uniform interior points: where the table's friction acts);
+        ``static`` ``(n_p, N_VECTOR_COLUMNS + len(RAY_ANGLES))``: per perimeter point the row of
+        :func:`static_rows`;
         ``global`` ``(2,)``: area and radius of gyration, scaled to order 1.
     """
     polygon = np.asarray(shape.polygon_body, dtype=float)

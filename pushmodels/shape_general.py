@@ -28,7 +28,14 @@ import torch
 from pushdata import ConfigError, DatasetError, Shape, load
 from pushdata.config import check_config_keys
 from pushmodels.planar import relative_pose
-from pushmodels.pointnet import ARC_OFFSETS_M, PointNetDynamics, push_features, set_statistics, shape_tables
+from pushmodels.pointnet import (
+    ARC_OFFSETS_M,
+    N_VECTOR_COLUMNS,
+    PointNetDynamics,
+    push_features,
+    set_statistics,
+    shape_tables,
+)
 
 __all__ = ["ShapeGeneralConfig", "ShapeSet", "load_shape_set", "train_shape_general", "point_errors_body",
            "EpochRecord"]
@@ -182,12 +189,15 @@ def _tensors(data: ShapeSet) -> _Tensors:
     )
 
 
-def _rotate_pairs(values: torch.Tensor, cos: torch.Tensor, sin: torch.Tensor) -> torch.Tensor:
-    """Rotate every ``(x, y)`` column pair of ``values (B, 2k)`` by per-row angles (``cos``, ``sin`` ``(B,)``)."""
-    x, y = values[:, 0::2], values[:, 1::2]
-    out = torch.empty_like(values)
-    out[:, 0::2] = cos[:, None] * x - sin[:, None] * y
-    out[:, 1::2] = sin[:, None] * x + cos[:, None] * y
+def _rotate_pairs(values: torch.Tensor, cos: torch.Tensor, sin: torch.Tensor, n_pairs: int | None = None
+                  ) -> torch.Tensor:
+    """Rotate the first ``n_pairs`` ``(x, y)`` column pairs of ``values (B, F)`` (all when None) by per-row angles
+    (``cos``, ``sin`` ``(B,)``); the other columns are copied."""
+    width = values.shape[1] if n_pairs is None else 2 * n_pairs
+    x, y = values[:, 0:width:2], values[:, 1:width:2]
+    out = values.clone()
+    out[:, 0:width:2] = cos[:, None] * x - sin[:, None] * y
+    out[:, 1:width:2] = sin[:, None] * x + cos[:, None] * y
     return out
 
 
@@ -197,11 +207,13 @@ _PUSH_ODD = (3, 6, 9)  # c x d, sin phi, l (c x d): change sign under a mirror
 
 
 def _mirror_static(static: torch.Tensor) -> torch.Tensor:
-    """Mirror per-point rows about the body x axis: y components negate, the arc offsets reverse order."""
+    """Mirror per-point rows about the body x axis: y components negate, the arc offsets and the rays reverse
+    order (clockwise becomes counter-clockwise)."""
     out = static.clone()
-    out[:, 1::2] = -out[:, 1::2]
-    offsets = out[:, 4:].reshape(len(out), _N_OFFSETS, 2)
-    out[:, 4:] = offsets.flip(1).reshape(len(out), -1)
+    out[:, 1:N_VECTOR_COLUMNS:2] = -out[:, 1:N_VECTOR_COLUMNS:2]
+    offsets = out[:, 4:N_VECTOR_COLUMNS].reshape(len(out), _N_OFFSETS, 2)
+    out[:, 4:N_VECTOR_COLUMNS] = offsets.flip(1).reshape(len(out), -1)
+    out[:, N_VECTOR_COLUMNS:] = out[:, N_VECTOR_COLUMNS:].flip(1)
     return out
 
 
@@ -247,7 +259,7 @@ def _predict(model: PointNetDynamics, data: _Tensors, rows: torch.Tensor, shapes
         outline = torch.where(mirror[:, None, None], flipped, outline)
     if angle is not None:
         cos, sin = torch.cos(angle), torch.sin(angle)
-        static = _rotate_pairs(static, cos[local], sin[local])
+        static = _rotate_pairs(static, cos[local], sin[local], N_VECTOR_COLUMNS // 2)
         push = _augment_push(push, cos[local], sin[local])
         m = outline.shape[1]
         turned = _rotate_pairs(outline[..., :4].reshape(-1, 4), cos.repeat_interleave(m), sin.repeat_interleave(m))
@@ -298,7 +310,8 @@ def _fit_statistics(model: PointNetDynamics, data: _Tensors, config: ShapeGenera
     delta = data.delta.double()
     set_statistics(model, features, delta)
     n_static = data.static.shape[1]
-    pairs = [(c, c + 1) for c in range(0, n_static, 2)] + [(n_static + c, n_static + c + 1) for c in _PUSH_PAIRS]
+    pairs = [(c, c + 1) for c in range(0, N_VECTOR_COLUMNS, 2)]
+    pairs += [(n_static + c, n_static + c + 1) for c in _PUSH_PAIRS]
     odd = [n_static + c for c in _PUSH_ODD]
     for values, mean, std, value_pairs, value_odd in ((features, model.input_mean, model.input_std, pairs, odd),
                                                       (delta, model.output_mean, model.output_std, [(0, 1)], [2])):
@@ -307,6 +320,10 @@ def _fit_statistics(model: PointNetDynamics, data: _Tensors, config: ShapeGenera
                 spread = torch.sqrt((values[:, a] ** 2 + values[:, b] ** 2).mean() / 2).clamp_min(1e-9)
                 mean[a] = mean[b] = 0.0
                 std[a] = std[b] = spread
+        if config.mirror and values is features:  # the rays swap sides under a mirror
+            rays = slice(N_VECTOR_COLUMNS, n_static)
+            mean[rays] = 0.5 * (mean[rays] + mean[rays].flip(0))
+            std[rays] = 0.5 * (std[rays] + std[rays].flip(0))
         if config.mirror:
             for a in value_odd:
                 mean[a] = 0.0

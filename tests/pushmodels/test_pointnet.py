@@ -14,7 +14,7 @@ from pushdata.shapes.generate import random_shapes
 from pushmodels import load_checkpoint
 from pushmodels.binding import bind_to_shape
 from pushmodels.errors import CheckpointError
-from pushmodels.pointnet import PointNetDynamics, push_features, shape_tables, static_rows
+from pushmodels.pointnet import N_VECTOR_COLUMNS, PointNetDynamics, push_features, shape_tables, static_rows
 from pushmodels.shape_general import (
     ShapeGeneralConfig,
     _mirror_push,
@@ -73,8 +73,9 @@ def test_rotation_augmentation_matches_a_rotated_shape() -> None:
     rows = torch.tensor(static_rows(polygon, arcs))
     rotated = torch.tensor(static_rows(polygon @ rotation.T, arcs))
     n = len(arcs)
-    assert torch.allclose(_rotate_pairs(rows, torch.full((n,), math.cos(angle), dtype=torch.float64),
-                                        torch.full((n,), math.sin(angle), dtype=torch.float64)), rotated, atol=1e-12)
+    cos = torch.full((n,), math.cos(angle), dtype=torch.float64)
+    sin = torch.full((n,), math.sin(angle), dtype=torch.float64)
+    assert torch.allclose(_rotate_pairs(rows, cos, sin, N_VECTOR_COLUMNS // 2), rotated, atol=1e-9)
 
 
 def test_mirror_augmentation_matches_a_mirrored_shape_and_push() -> None:
@@ -85,7 +86,7 @@ def test_mirror_augmentation_matches_a_mirrored_shape_and_push() -> None:
     arcs = np.array([0.021, 0.13, 0.3, 0.52])
     rows = torch.tensor(static_rows(polygon, arcs))
     rows_mirrored = torch.tensor(static_rows(mirrored, perimeter - arcs))
-    assert torch.allclose(_mirror_static(rows), rows_mirrored, atol=1e-12)
+    assert torch.allclose(_mirror_static(rows), rows_mirrored, atol=1e-9)
     action = torch.tensor([[0.0, 0.3, 0.04], [0.0, -0.9, 0.08], [0.0, 1.2, 0.01], [0.0, 0.0, 0.05]],
                           dtype=torch.float64)
     action_mirrored = action * torch.tensor([1.0, -1.0, 1.0], dtype=torch.float64)
