@@ -72,7 +72,7 @@ class FieldConfig:
     resolution: float = 0.005
     headings: int = 24
     margin: float = 0.04
-    workspace_margin: float = 0.005
+    workspace_margin: float = 0.02
     turn_radius: float | None = None
 
     def __post_init__(self) -> None:
@@ -232,8 +232,8 @@ def build_field(task: Task, shape: Shape, config: FieldConfig | None = None, *,
     config = config if config is not None else FieldConfig()
     region = workspace if workspace is not None else DEFAULT_WORKSPACE
     res, n_h = float(config.resolution), int(config.headings)
-    low = np.asarray(region.low, dtype=float) + config.workspace_margin
-    high = np.asarray(region.high, dtype=float) - config.workspace_margin
+    low = np.asarray(region.low, dtype=float)
+    high = np.asarray(region.high, dtype=float)
     counts = np.maximum(2, np.floor((high - low) / res + 1e-9).astype(int) + 1)
     nx, ny = int(counts[0]), int(counts[1])
     if n_h * nx * ny > _MAX_NODES:
@@ -242,6 +242,12 @@ def build_field(task: Task, shape: Shape, config: FieldConfig | None = None, *,
     turn = config.turn_radius if config.turn_radius is not None else float(
         np.linalg.norm(shape.cloud_body, axis=1).mean())
     free = _free_configurations(task.obstacles, shape, config, low, nx, ny)
+    # the grid covers the whole workspace; its rim of workspace_margin is blocked, so that the lookup rises
+    # towards the edge (beyond the grid it reads the rim: blocked)
+    xs, ys = low[0] + np.arange(nx) * res, low[1] + np.arange(ny) * res
+    inside_x = (xs >= low[0] + config.workspace_margin - 1e-9) & (xs <= high[0] - config.workspace_margin + 1e-9)
+    inside_y = (ys >= low[1] + config.workspace_margin - 1e-9) & (ys <= high[1] - config.workspace_margin + 1e-9)
+    free &= (inside_y[:, None] & inside_x[None, :])[None]
     goal = np.asarray(task.goal, dtype=float)
     values, predecessors = _geodesic(free, goal, low, res, turn)
     free_values, _ = _geodesic(np.ones_like(free), goal, low, res, turn)

@@ -6,7 +6,11 @@ Three parts, each usable alone, put together by :func:`pushcontrol.run.run_task`
 - :class:`PlannerCost`: the task cost (:class:`~pushcontrol.costs.TaskCost`) plus, for a task with obstacles,
   the detour of its cost-to-go field (:mod:`pushcontrol.field`) at every horizon step and at the end (weighed
   like the goal distance it corrects), plus ``short_push_penalty`` for a first push shorter than
-  ``min_push_length``. Without obstacles and without the penalty it *is* the task cost, number for number.
+  ``min_push_length``, plus ``reach_penalty`` for every planned push whose rod line leaves the arm's reach
+  (:data:`pushdata.sim.simulator.REACH_M`, shrunk by ``reach_margin``; the line is estimated from the pose
+  *after* the push, where the rod ends at the contact point, and the push's direction and length): the
+  simulator would refuse such a push with ``ik_failed``. Without obstacles and without the two penalties it
+  *is* the task cost, number for number.
 - :class:`NullPushes`: a Gymnasium wrapper that marks a push after which the object moved less than
   ``null_push_distance`` (m) and ``null_push_angle`` (rad): ``info["null_push"] = True`` and
   ``info["outcome"] = "null_push"`` (the run log shows it, :attr:`RunResult.null_pushes
@@ -59,6 +63,8 @@ class NavigationConfig:
         field: the cost-to-go grid for tasks with obstacles; ``None``: no field (the greedy cost of before).
         min_push_length: first pushes shorter than this (m) cost ``short_push_penalty`` extra.
         short_push_penalty: that extra cost (m of goal distance); 0 turns the rule off.
+        reach_penalty: extra cost (m of goal distance) of a planned push the arm cannot reach; 0: off.
+        reach_margin: the reach annulus is shrunk by this much (m) on both sides for that test.
         null_push_distance: a push that moved the centroid less than this (m) ...
         null_push_angle: ... and turned the object less than this (rad) moved nothing: a null push.
         stall_steps: pushes without ``min_progress`` along the field before a waypoint is set; 0: never.
@@ -71,6 +77,8 @@ class NavigationConfig:
     field: FieldConfig | None = dataclasses.field(default_factory=FieldConfig)
     min_push_length: float = 0.005
     short_push_penalty: float = 0.05
+    reach_penalty: float = 1.0
+    reach_margin: float = 0.01
     null_push_distance: float = 0.001
     null_push_angle: float = 0.005
     stall_steps: int = 3
@@ -80,8 +88,8 @@ class NavigationConfig:
     waypoint_reach: float = 0.03
 
     def __post_init__(self) -> None:
-        for key in ("min_push_length", "short_push_penalty", "null_push_distance", "null_push_angle",
-                    "min_progress", "waypoint_ahead", "waypoint_reach"):
+        for key in ("min_push_length", "short_push_penalty", "reach_penalty", "reach_margin", "null_push_distance",
+                    "null_push_angle", "min_progress", "waypoint_ahead", "waypoint_reach"):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (np.isfinite(value)
                                                                                       and value >= 0.0):
@@ -141,16 +149,32 @@ class PlannerCost:
         min_push_length: first pushes shorter than this (m) cost ``short_push_penalty`` extra.
         short_push_penalty: that extra cost (goal-distance metres); 0 for none.
         workspace: the workspace of ``cost`` (the waypoint's cost keeps the centre in it too).
+        reach: ``(inner, outer)`` radii (m) from the arm's base axis between which the rod line must lie;
+            ``None``: no reach test.
+        reach_penalty: extra cost of a planned push outside ``reach``.
+        standoff: how far (m) before the contact point the rod starts (``SimConfig.standoff`` plus the rod
+            radius, roughly).
     """
 
     def __init__(self, cost: TaskCost, field: CostToGo | None = None, *, min_push_length: float = 0.0,
-                 short_push_penalty: float = 0.0, workspace: Workspace | None = None) -> None:
+                 short_push_penalty: float = 0.0, workspace: Workspace | None = None,
+                 reach: tuple[float, float] | None = None, reach_penalty: float = 0.0,
+                 standoff: float = 0.015) -> None:
         self.base, self.field = cost, field
         self.dtype, self.device = cost.dtype, cost.device
         self._w_goal, self._w_terminal = cost.weights.goal, cost.weights.terminal_goal
         self._min_length, self._short = float(min_push_length), float(short_push_penalty)
         self._penalise_short = self._short > 0.0 and self._min_length > 0.0
         self._workspace = workspace
+        self._reach = None
+        if reach is not None and reach_penalty > 0.0:
+            as_tensor = lambda v: torch.tensor(np.asarray(v, dtype=float), dtype=cost.dtype,  # noqa: E731
+                                               device=cost.device)
+            normals = cost.shape.perimeter_normals_body
+            self._points = as_tensor(cost.shape.perimeter_points_body)  # (P, 2)
+            self._psi = as_tensor(np.arctan2(normals[:, 1], normals[:, 0]))  # (P,)
+            self._reach = (float(reach[0]) ** 2, float(reach[1]) ** 2)
+            self._reach_penalty, self._standoff = float(reach_penalty), float(standoff)
         self._waypoint: TaskCost | None = None
         self.waypoint: np.ndarray | None = None
         """The recovery waypoint the cost leads to now (``None``: the task goal)."""
@@ -177,7 +201,31 @@ class PlannerCost:
                 total = total + self._w_goal * self.field.detour_torch(state)
         if t == 0 and self._penalise_short:
             total = total + self._short * (action[:, 2] < self._min_length).to(total.dtype)
+        if self._reach is not None:
+            total = total + self._reach_penalty * self.out_of_reach(state, action).to(total.dtype)
         return total
+
+    def out_of_reach(self, state: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """``(K,)`` bool: the push ``action`` ``(K, 3)`` that ended at ``state`` ``(K, 3)`` left the arm's reach.
+
+        The rod ends at the contact point of the pose after the push and started ``l + standoff`` before it
+        along the push direction (eq. (1)-(2) of the paper); both ends must lie in the reach annulus.
+        """
+        if self._reach is None:
+            return torch.zeros(state.shape[0], dtype=torch.bool, device=state.device)
+        index = action[:, 0].long()
+        point, phi_b = self._points[index], self._psi[index] + action[:, 1]  # (K, 2), (K,)
+        cos, sin = torch.cos(state[:, 2]), torch.sin(state[:, 2])
+        end_x = state[:, 0] + cos * point[:, 0] - sin * point[:, 1]
+        end_y = state[:, 1] + sin * point[:, 0] + cos * point[:, 1]
+        # push direction -(cos phi_B, sin phi_B) in the body frame, turned into the world frame
+        dx, dy = -torch.cos(phi_b), -torch.sin(phi_b)
+        back = action[:, 2] + self._standoff
+        start_x = end_x - back * (cos * dx - sin * dy)
+        start_y = end_y - back * (sin * dx + cos * dy)
+        inner, outer = self._reach
+        ends = torch.stack([end_x * end_x + end_y * end_y, start_x * start_x + start_y * start_y], dim=-1)
+        return ((ends < inner) | (ends > outer)).any(dim=-1)
 
     def terminal(self, state: torch.Tensor) -> torch.Tensor:
         """Terminal cost ``(K,)`` of the last predicted poses ``state`` ``(K, 3)``."""

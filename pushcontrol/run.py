@@ -61,6 +61,7 @@ from pushdata.config import check_config_keys
 from pushdata.errors import ConfigError
 from pushdata.sim.config import ActionBounds
 from pushdata.sim.env import PushEnv
+from pushdata.sim.simulator import REACH_M
 
 __all__ = ["RunConfig", "RunResult", "StepEvent", "run_task", "run_episode", "run_series", "run_seed",
            "default_mppi_config", "RUN_REASONS", "CONTACT_TOLERANCE"]
@@ -273,8 +274,10 @@ def run_task(
     dtype = torch.float64 if config.mppi.dtype == "float64" else torch.float32
     task_cost = TaskCost(task, shape, config.weights, device=config.mppi.device, dtype=dtype, workspace=workspace)
     cost_field = task_field(task, shape, nav.field, workspace) if task.obstacles and nav.field is not None else None
+    reach = (REACH_M[0] + nav.reach_margin, REACH_M[1] - nav.reach_margin)
     cost = PlannerCost(task_cost, cost_field, min_push_length=nav.min_push_length,
-                       short_push_penalty=nav.short_push_penalty, workspace=workspace)
+                       short_push_penalty=nav.short_push_penalty, workspace=workspace, reach=reach,
+                       reach_penalty=nav.reach_penalty, standoff=sim.config.standoff + float(shape.pusher_radius))
     mppi_policy = MPPIPolicy(model, task, shape, mppi=config.mppi, weights=config.weights,
                              bounds=_planner_bounds(sim.action_bounds, config), workspace=workspace,
                              refusal_penalty=config.refusal_penalty, cost=cost)

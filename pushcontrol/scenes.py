@@ -24,7 +24,6 @@ import csv
 import dataclasses
 import json
 import math
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -176,9 +175,8 @@ def run_scenes(shapes: Sequence[str], models: Sequence[str], count: int, seed: i
             for model_name in models:
                 dynamics = loader(model_name, shape_name)
                 for i, task in enumerate(tasks):
-                    started = time.perf_counter()
-                    cost_to_go = task_field(task, shape, field_config, workspace)
-                    field_seconds = cost_to_go.build_seconds if time.perf_counter() - started > 1e-3 else 0.0
+                    cost_to_go = task_field(task, shape, field_config, workspace)  # built when the scene was drawn
+                    field_seconds = cost_to_go.build_seconds
                     config = dataclasses.replace(run, mppi=dataclasses.replace(run.mppi, seed=run_seed(seed, i)))
                     result = run_task(task, dynamics, sim, config)
                     record = SceneRecord(shape_name, model_name, i, result.success, result.reason, result.steps,

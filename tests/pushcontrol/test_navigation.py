@@ -107,3 +107,26 @@ def test_a_real_closed_loop_run_goes_round_a_wall() -> None:
     assert result.collisions == 0
     assert result.states[:, 0].max() > 0.62  # it went round the +x end
     assert result.steps <= 30
+
+
+def test_pushes_beyond_the_arms_reach_are_priced_before_the_simulator_refuses_them() -> None:
+    from pushdata.errors import SimulationError
+    from pushdata.sim.simulator import REACH_M
+
+    shape = get_shape("U")
+    cost = PlannerCost(TaskCost(get_task("forward"), shape), reach=REACH_M, reach_penalty=1.0,
+                       standoff=0.01 + shape.pusher_radius)
+    far = np.array([0.78, 0.0, 0.0])
+    # the point on the +x side of the U, pushed along -x: the rod would start beyond the reach
+    p = int(np.argmax(shape.perimeter_points_body[:, 0] * shape.reachable))
+    action = np.array([p, 0.0, 0.05])
+    with PushSim(shape) as sim:
+        sim.reset(options={"state": list(far)})
+        with pytest.raises(SimulationError) as refused:
+            sim.push(action)
+        assert refused.value.reason == "ik_failed"
+    state, push = torch.tensor([far]), torch.tensor([action])
+    assert bool(cost.out_of_reach(state, push)[0])
+    assert float(cost(state, push, 2) - PlannerCost(TaskCost(get_task("forward"), shape))(state, push, 2)) == 1.0
+    near = torch.tensor([[0.5, 0.0, 0.0]])
+    assert not bool(cost.out_of_reach(near, push)[0])
