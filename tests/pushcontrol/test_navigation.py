@@ -125,7 +125,7 @@ def test_pushes_beyond_the_arms_reach_are_priced_before_the_simulator_refuses_th
         with pytest.raises(SimulationError) as refused:
             sim.push(action)
         assert refused.value.reason == "ik_failed"
-    state, push = torch.tensor([far]), torch.tensor([action])
+    state, push = torch.tensor(far[None], dtype=torch.float32), torch.tensor(action[None], dtype=torch.float32)
     assert bool(cost.out_of_reach(state, push)[0])
     assert float(cost(state, push, 2) - PlannerCost(TaskCost(get_task("forward"), shape))(state, push, 2)) == 1.0
     near = torch.tensor([[0.5, 0.0, 0.0]])
