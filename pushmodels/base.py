@@ -36,7 +36,7 @@ from torch import nn
 
 from pushdata.errors import ConfigError
 from pushdata.shapes import Shape
-from pushmodels.features import CONTINUOUS_NAMES, check_actions, check_states, continuous_features
+from pushmodels.features import CONTINUOUS_NAMES, check_actions, check_states, continuous_features, input_names
 from pushmodels.planar import compose, relative_pose
 
 __all__ = ["DynamicsModel", "PaperInputLayer"]
@@ -129,6 +129,10 @@ class DynamicsModel(nn.Module):
     def device(self) -> torch.device:
         """Device of the model's buffers."""
         return self.cloud_body.device
+
+    def input_layout(self) -> list[str]:
+        """Names of the input columns the network reads (the paper's row, :func:`pushmodels.features.input_names`)."""
+        return input_names(self.n_points)
 
     def n_parameters(self) -> int:
         """Number of trainable parameters."""

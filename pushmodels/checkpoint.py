@@ -40,7 +40,6 @@ from pushmodels._builder import build_model
 from pushmodels.base import DynamicsModel
 from pushmodels.cards import CARD_FILE, model_card
 from pushmodels.errors import CheckpointError
-from pushmodels.features import input_names
 
 __all__ = [
     "CHECKPOINT_FORMAT",
@@ -122,7 +121,7 @@ def checkpoint_meta(model: DynamicsModel, **sections: Any) -> dict[str, Any]:
             "name": model.model_name,
             "config": model.config(),
             "n_parameters": model.n_parameters(),
-            "input_layout": input_names(model.n_points),
+            "input_layout": model.input_layout(),
             "output": "body-frame displacement [dx_body, dy_body, dtheta], standardised; "
                       "x_t+1 = x_t (+) displacement",
         },

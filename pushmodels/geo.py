@@ -170,6 +170,10 @@ class GeoMLP(DynamicsModel):
         """Names of the input features: :func:`static_names` then :func:`push_names`."""
         return [*static_names(self.neighbours), *push_names()]
 
+    def input_layout(self) -> list[str]:
+        """The input columns (:meth:`feature_names`): ``geo`` reads no world pose and no one-hot row."""
+        return self.feature_names()
+
     def push_features(self, action: torch.Tensor, point_index_: torch.Tensor | None = None
                       ) -> tuple[torch.Tensor, torch.Tensor]:
         """Raw per-push features ``(B, 10)`` (:func:`push_names`) and point indices ``(B,)`` of actions ``(B, 3)``."""
