@@ -14,6 +14,9 @@
   :class:`pushdata.sim.env.PushEnv` (:class:`ObstacleContact`, :func:`closed_loop_env`).
 - :mod:`pushcontrol.run`: the closed loop: :func:`run_episode` runs any policy on the environment,
   :func:`run_task` runs MPPI over a dynamics model on a :class:`pushdata.sim.PushSim`.
+- :mod:`pushcontrol.field`: the cost-to-go round a task's obstacles (geodesic grid over ``x, y, theta``);
+  :mod:`pushcontrol.navigation`: the planner parts that use it (and null pushes);
+  :mod:`pushcontrol.scenes`: seeded random scenes behind obstacles and their benchmark.
 - :mod:`pushcontrol.analytic`: :class:`KinematicPushModel`, a hand-written push model (no data needed).
 """
 

@@ -31,6 +31,15 @@ errors do not carry the object into them (the 95th percentile of the zoo baselin
 held-out pushes longer than 8 cm is 2.4-3.3 cm; the deep models' 1.1-1.9 cm). Without
 physical obstacles (``physical_obstacles=False``) the boxes are virtual: only this footprint test sees them.
 
+**Round obstacles, stalls and null pushes** (``RunConfig.navigation``, :mod:`pushcontrol.navigation`): for a
+task with obstacles the planner's cost adds the detour of the task's cost-to-go field (:mod:`pushcontrol.field`,
+built once per task and shape), so that MPPI's short horizon is led round the boxes instead of into them, and
+:class:`~pushcontrol.navigation.ProgressRecovery` sets a waypoint on the field's path when the object has made
+no progress along it for a few pushes. For every task, first pushes shorter than ``min_push_length`` and
+planned pushes beyond the arm's reach cost extra, and a push after which the object did not move is reported
+(outcome ``"null_push"``, :attr:`RunResult.null_pushes`) and treated like a refused one. Tasks without
+obstacles plan with the task cost plus those two penalties only.
+
 **Runs of a series** (:func:`run_series`): run ``i`` uses the MPPI seed :func:`run_seed` ``(seed, i)``; with
 ``RunConfig.start_noise`` it also starts from the task's start pose perturbed by Gaussian noise drawn from
 that seed (the environment's ``reset(seed=...)``). The simulator is deterministic, so without start noise the
