@@ -18,7 +18,8 @@ def check_output_file(path: Path, suffixes: Sequence[str], what: str) -> Path:
     """Refuse, before any work, an output the command could not write: wrong suffix, an existing folder or
     special file (``/dev/full``), or a parent that is a file or not writable. Creates nothing."""
     if path.suffix.lower() not in suffixes:
-        raise ConfigError(f"cannot write {what} to {str(path)!r}: use a file ending in {', '.join(suffixes)}.")
+        listed = " or ".join([", ".join(suffixes[:-1]), suffixes[-1]] if len(suffixes) > 1 else list(suffixes))
+        raise ConfigError(f"cannot write {what} to {str(path)!r}: use a file ending in {listed}.")
     if path.exists() and not path.is_file():
         raise ConfigError(f"cannot write {what} to {str(path)!r}: it exists and is not a regular file.")
     parent = next((p for p in path.absolute().parents if p.exists()), Path("/"))

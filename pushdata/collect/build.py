@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pushdata.collect.backends import BACKENDS, collect
+from pushdata.collect.backends import BACKENDS, check_ray_address, collect
 from pushdata.collect.lock import build_lock
 from pushdata.errors import ConfigError, DatasetError, PushctlError
 from pushdata.format.manifest import write_manifest
@@ -88,7 +88,7 @@ def build_dataset(
         ConfigError: a bad backend or shard size. DatasetError: the output exists (without ``overwrite``),
         belongs to another build, cannot be created, or another build is writing to it right now.
     """
-    plan = _plan(shape, Path(out), config, sim_config or SimConfig(), shard_size, backend, overwrite)
+    plan = _plan(shape, Path(out), config, sim_config or SimConfig(), shard_size, backend, address, overwrite)
     created = _make_folder(plan)
     with build_lock(plan.folder, plan.out):  # a build that finds it held changes nothing
         try:
@@ -104,10 +104,12 @@ def build_dataset(
 
 
 def _plan(shape: Shape, out: Path, config: Any, sim_config: Any, shard_size: int | None, backend: str,
-          overwrite: bool) -> _Plan:
+          address: str | None, overwrite: bool) -> _Plan:
     """Check the options and the output path; creates nothing."""
     if backend not in BACKENDS:
         raise ConfigError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}.")
+    if backend == "ray" and address is not None:
+        check_ray_address(address)  # seconds, not Ray's two minutes of retries
     size = DEFAULT_SHARD_SIZE if shard_size is None else shard_size
     if isinstance(size, bool) or not isinstance(size, int) or size < 1:
         raise ConfigError(f"shard size must be an integer >= 1, got {shard_size!r}.")

@@ -96,6 +96,8 @@ def test_deeply_nested_shape_json_is_one_line(one_error_line: ErrorLine) -> None
     (["dataset", "build", "--shape", "U", "--trajectories", "1", "--out", "/proc/pushctl.h5"], "cannot"),
     (["dataset", "build", "--shape", "U", "--trajectories", "1", "--out", "notes.txt"], "Not a directory"),
     (["dataset", "build", "--shape", "shapes_folder"], "folder without shape files"),
+    (["dataset", "build", "--shape", "U", "--trajectories", "1", "--backend", "ray", "--address", "127.0.0.1:1"],
+     "no Ray cluster answers at '127.0.0.1:1'"),
     (["control", "run", "--seed", "-1"], "--seed -1 must be an integer"),
     (["control", "run", "--device", "mps"], "MPS is not available"),
     (["control", "run", "--device", "meta"], "cannot run pushctl's models"),

@@ -9,9 +9,12 @@ import torch
 from torch.utils.data import DataLoader
 
 from pushdata import get_shape
+from pushdata.collect.trajectory import CollectConfig
+from pushdata.format.manifest import write_manifest
 from pushdata.format.records import TrajectoryRecord
 from pushdata.format.sharded import shard_name
 from pushdata.format.writer import write_dataset
+from pushdata.sim.config import SimConfig
 from pushmodels.stream import TransitionStream
 
 
@@ -19,12 +22,16 @@ def _shards(folder: Path, n_shards: int = 3, per_shard: int = 4, steps: int = 5)
     shape = get_shape("U")
     rng = np.random.default_rng(0)
     folder.mkdir()
+    config, sim = CollectConfig(trajectories=n_shards * per_shard, steps=steps), SimConfig()
+    paths = []
     for k in range(n_shards):
         records = [TrajectoryRecord(np.c_[rng.uniform(0.4, 0.6, (steps + 1, 2)), rng.uniform(-3, 3, steps + 1)],
                                     np.c_[rng.choice(shape.reachable_indices, steps), rng.uniform(-1, 1, steps),
                                           rng.uniform(0, 0.1, steps)], "ok", i, i)
                    for i in range(k * per_shard, (k + 1) * per_shard)]
-        write_dataset(folder / shard_name("U", 0, k), shape, records, seed=0, sim_config={}, collect_config={})
+        paths.append(write_dataset(folder / shard_name("U", 0, k), shape, records, seed=0,
+                                   sim_config=sim.to_dict(), collect_config=config.to_dict()))
+    write_manifest(folder, shape, config, sim, paths)  # a complete build: a folder without one is refused
     return folder
 
 
