@@ -10,12 +10,13 @@ from __future__ import annotations
 import functools
 import signal
 import threading
+import warnings
 from collections.abc import Callable
 from typing import Any, TypeVar
 
 import typer
 
-from pushdata.errors import PushctlError
+from pushdata.errors import PushctlError, PushctlWarning
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -38,7 +39,10 @@ def user_errors(func: F) -> F:
         main = threading.current_thread() is threading.main_thread()
         previous = signal.signal(signal.SIGTERM, _on_sigterm) if main else None
         try:
-            return func(*args, **kwargs)
+            with warnings.catch_warnings():
+                warnings.simplefilter("always", PushctlWarning)
+                warnings.showwarning = _show_warning(warnings.showwarning)
+                return func(*args, **kwargs)
         except PushctlError as exc:
             typer.echo(f"Error: {_one_line(str(exc))}", err=True)
             raise typer.Exit(USER_ERROR_EXIT_CODE) from None
@@ -61,6 +65,18 @@ def user_errors(func: F) -> F:
                 signal.signal(signal.SIGTERM, previous)
 
     return wrapper  # type: ignore[return-value]
+
+
+def _show_warning(default: Callable[..., Any]) -> Callable[..., Any]:
+    """A ``warnings.showwarning`` that prints our warnings as one ``Warning: ...`` line and passes on others."""
+
+    def show(message: Any, category: type[Warning], *args: Any, **kwargs: Any) -> None:
+        if issubclass(category, PushctlWarning):
+            typer.echo(f"Warning: {_one_line(str(message))}", err=True)
+        else:
+            default(message, category, *args, **kwargs)
+
+    return show
 
 
 def _one_line(text: str) -> str:

@@ -8,6 +8,8 @@ Examples::
     pushctl zoo eval deep-U                               # on its own held-out trajectories
     pushctl zoo eval checkpoints/deep-U --dataset other_U.h5
     pushctl zoo compare baseline-U deep-U --plot compare.png
+    pushctl zoo train --model pointnet --dataset data/family            # one model for any shape
+    pushctl zoo finetune pointnet-any --dataset my_part.h5 --out checkpoints/pointnet-my_part
 """
 
 from __future__ import annotations
@@ -20,8 +22,10 @@ import typer
 from pushctl._errors import user_errors
 from pushctl._progress import progress_bar
 from pushctl._tables import print_table
+from pushctl.shape_general_cmd import finetune_command
 
 app = typer.Typer(help="Train, evaluate and compare learned dynamics models.", no_args_is_help=True)
+app.command("finetune")(user_errors(finetune_command))
 
 
 @app.command("models")
@@ -68,16 +72,29 @@ def train_command(
     overwrite: bool = typer.Option(False, help="Replace an existing checkpoint folder."),
     allow_incomplete: bool = typer.Option(False, help="Train on a shard folder without a manifest (an "
                                           "interrupted build)."),
+    threads: int = typer.Option(None, help="torch CPU threads (default 1: faster for these small networks, "
+                                "and on a shared CPU)."),
 ) -> None:
-    """Train a dynamics model with the pose loss and write a checkpoint folder."""
+    """Train a dynamics model with the pose loss and write a checkpoint folder.
+
+    A shape-general model (``--model pointnet``) trains on a folder of per-shape datasets instead.
+    """
     import pushmodels
+    from pushmodels._registry import get_model_entry
+
+    if getattr(get_model_entry(model).builder, "shape_general", False):
+        from pushctl.shape_general_cmd import train_shape_general
+
+        train_shape_general(dataset, out, epochs, lr, seed, threads, overwrite)
+        return
     from pushdata.format.loader import load
     from pushmodels.checkpoint import check_out_dir
     from pushmodels.devices import resolve_device
 
     config = pushmodels.TrainConfig(model=model, epochs=epochs, batch_size=batch_size, lr=lr,
                                     val_fraction=val_fraction, split_seed=split_seed, seed=seed,
-                                    early_stopping=early_stopping, device=device)
+                                    early_stopping=early_stopping, device=device,
+                                    num_threads=threads if threads is not None else 1)
     resolve_device(device)  # before any folder or progress bar
     shape_name = load(dataset, validate=False, allow_incomplete=allow_incomplete).shape.name
     target = out or Path("checkpoints") / f"{model}-{shape_name}"
@@ -123,6 +140,12 @@ def eval_command(
 
     plot_path = _check_plot_path(plot) if plot is not None else None
     loaded = pushmodels.resolve_checkpoint(checkpoint)
+    if dataset is not None:  # a shape-general model is bound to the dataset's shape; others must match it
+        from pushdata import load
+        from pushmodels.binding import bind_to_shape, is_shape_general
+
+        if is_shape_general(loaded):
+            loaded = bind_to_shape(loaded, load(dataset, validate=False).shape)
     report = pushmodels.evaluate(loaded, dataset)
     if plot_path is not None:
         from pushmodels.evaluate import rollouts

@@ -423,6 +423,7 @@ def load_dynamics(
     """
     from pushdata.shapes import get_shape
     from pushmodels import CheckpointError, load_pretrained, resolve_checkpoint
+    from pushmodels.binding import bind_to_shape, is_shape_general
     from pushmodels.checkpoint import shapes_match
 
     if checkpoint is None:
@@ -433,6 +434,8 @@ def load_dynamics(
             raise CheckpointError(f"zoo model {name!r} was trained for another geometry than shape {shape!r}.")
         return dynamics, name
     loaded = resolve_checkpoint(checkpoint, device=device)
+    if shape is not None and is_shape_general(loaded):  # one set of weights for any shape: bind it
+        loaded = bind_to_shape(loaded, get_shape(shape))
     if shape is not None and not shapes_match(loaded.shape, get_shape(shape)):
         raise CheckpointError(
             f"checkpoint {str(checkpoint)!r} was trained for shape {loaded.shape.name!r}, not for {shape!r}; "

@@ -11,6 +11,7 @@ import difflib
 from collections.abc import Iterable
 
 __all__ = [
+    "PushctlWarning",
     "PushctlError",
     "ShapeError",
     "ActionError",
@@ -22,6 +23,13 @@ __all__ = [
     "TaskError",
     "unknown_name_message",
 ]
+
+
+class PushctlWarning(UserWarning):
+    """A result that may be poor but is still given (e.g. a shape outside a model's training family).
+
+    The CLI prints each as one ``Warning: ...`` line on stderr.
+    """
 
 
 class PushctlError(Exception):

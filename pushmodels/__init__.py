@@ -16,6 +16,7 @@ See :mod:`pushmodels.base` for the output mapping, :mod:`pushmodels.features` fo
 
 from pushmodels import geo as _geo  # noqa: F401  (registers "geo")
 from pushmodels import mlp as _mlp  # noqa: F401  (registers "baseline" and "deep")
+from pushmodels import pointnet as _pointnet  # noqa: F401  (registers "pointnet")
 from pushmodels._factory import create, describe_models
 from pushmodels._registry import get_model_entry, is_model, list_models, register_model
 from pushmodels.base import DynamicsModel

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import replace
 
 from pushdata import Shape
+from pushdata.errors import PushctlWarning
 from pushmodels.checkpoint import Checkpoint, shapes_match
 from pushmodels.errors import CheckpointError
 
@@ -16,18 +18,18 @@ def is_shape_general(checkpoint: Checkpoint) -> bool:
     return bool(getattr(checkpoint.model, "shape_general", False))
 
 
-def bind_to_shape(checkpoint: Checkpoint, shape: Shape) -> tuple[Checkpoint, str | None]:
-    """The checkpoint with its model for ``shape``, and a warning sentence (or None).
+def bind_to_shape(checkpoint: Checkpoint, shape: Shape) -> Checkpoint:
+    """The checkpoint with its model for ``shape``.
 
     A per-shape model must have been trained for ``shape`` (same polygon, perimeter table and cloud); a
     shape-general model is bound to ``shape`` (same weights), with a warning when ``shape`` lies outside
-    the family it was trained on.
+    the family it was trained on (a :class:`~pushdata.errors.PushctlWarning`).
 
     Raises:
         CheckpointError: a per-shape checkpoint for another shape (the message says how to get one).
     """
     if shapes_match(checkpoint.shape, shape):
-        return checkpoint, None
+        return checkpoint
     if not is_shape_general(checkpoint):
         raise CheckpointError(
             f"checkpoint {checkpoint.name!r} ({checkpoint.model.model_name}) was trained for shape "
@@ -36,5 +38,8 @@ def bind_to_shape(checkpoint: Checkpoint, shape: Shape) -> tuple[Checkpoint, str
         )
     from pushmodels.shape_general import family_warning
 
+    warning = family_warning(checkpoint.meta, shape)
+    if warning:
+        warnings.warn(warning, PushctlWarning, stacklevel=2)
     model = checkpoint.model.for_shape(shape)  # type: ignore[operator]
-    return replace(checkpoint, model=model.eval()), family_warning(checkpoint.meta, shape)
+    return replace(checkpoint, model=model.eval())

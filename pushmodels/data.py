@@ -15,7 +15,7 @@ __all__ = ["TransitionArrays", "read_transitions", "split_by_trajectory", "datas
 
 @dataclass(frozen=True)
 class TransitionArrays:
-    """Valid transitions of a dataset (``N`` rows, world frame, float64; see :class:`pushdata.format.records.Transitions`).
+    """Valid transitions of a dataset (``N`` rows, world frame, float64; see :class:`pushdata.format.Transitions`).
 
     Attributes:
         state, action, next_state: ``(N, 3)``; trajectory, step: ``(N,)`` int64.

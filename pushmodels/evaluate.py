@@ -23,6 +23,7 @@ from pushdata.errors import DatasetError
 from pushdata.format.loader import load as load_dataset
 from pushdata.format.protocol import DatasetLike
 from pushdata.planar import wrap_angle
+from pushmodels.binding import bind_to_shape, is_shape_general
 from pushmodels.checkpoint import Checkpoint, load_checkpoint, shapes_match
 from pushmodels.data import TransitionArrays, read_transitions
 from pushmodels.errors import CheckpointError
@@ -199,6 +200,9 @@ def evaluate(
     """
     if not isinstance(checkpoint, Checkpoint):
         checkpoint = load_checkpoint(checkpoint, device=device)
+    if dataset is not None and is_shape_general(checkpoint):  # one set of weights for any shape: bind it
+        dataset = load_dataset(dataset) if isinstance(dataset, (str, Path)) else dataset
+        checkpoint = bind_to_shape(checkpoint, dataset.shape)
     dataset, arrays, split = _resolve(checkpoint, dataset)
     pred = checkpoint.model.predict(arrays.state, arrays.action, batch_size=batch_size, check=True)
     cloud = checkpoint.shape.cloud_body

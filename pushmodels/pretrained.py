@@ -48,7 +48,7 @@ def list_pretrained(*, root: str | Path | None = None) -> list[dict[str, Any]]:
             dataset = meta.get("dataset") or {}
             record.update({
                 "model": meta["model"]["name"],
-                "shape": meta["shape"]["name"],
+                "shape": (meta.get("shape_general") or {}).get("label") or meta["shape"]["name"],
                 "n_parameters": meta["model"].get("n_parameters"),
                 "best_val_loss_mm": (metrics["best_val_loss_m"] * 1e3
                                      if metrics.get("best_val_loss_m") is not None else None),

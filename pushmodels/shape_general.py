@@ -38,6 +38,7 @@ from pushmodels.pointnet import (
 )
 
 __all__ = ["ShapeGeneralConfig", "ShapeSet", "load_shape_set", "train_shape_general", "point_errors_body",
+           "train_pointnet", "finetune_checkpoint", "ShapeGeneralResult", "evaluate_shape_set", "family_warning",
            "EpochRecord"]
 
 
@@ -53,7 +54,7 @@ class ShapeGeneralConfig:
         validation_shapes: fraction of the shapes held out to pick the best epoch (0 for fine-tuning).
         rotate, mirror: the augmentations of the module docstring.
         seed: seeds the split, the batches, the augmentations and the initial weights.
-        threads: torch CPU threads (None: torch's default).
+        threads: torch CPU threads (None: torch's default; 1 is fastest for this model on a shared CPU).
         model: architecture options of :class:`~pushmodels.pointnet.PointNetDynamics`.
     """
 
@@ -66,7 +67,7 @@ class ShapeGeneralConfig:
     rotate: bool = True
     mirror: bool = True
     seed: int = 0
-    threads: int | None = None
+    threads: int | None = 1
     model: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -540,3 +541,58 @@ def finetune(model: PointNetDynamics, dataset: str | Path, config: ShapeGeneralC
         torch.set_num_threads(previous_threads)
     split = {"validation_trajectories": sorted(int(t) for t in held)}
     return bound.eval(), history, split, data
+
+
+@dataclass(frozen=True)
+class ShapeGeneralResult:
+    """What :func:`train_pointnet` and :func:`finetune_checkpoint` return: the folder, history and split."""
+
+    out_dir: Path
+    history: list[EpochRecord]
+    split: dict[str, Any]
+    n_shapes: int
+    n_transitions: int
+
+
+def train_pointnet(datasets: Sequence[str | Path], out_dir: str | Path, config: ShapeGeneralConfig, *,
+                   callback: Callable[[EpochRecord], None] | None = None, command: str = "",
+                   overwrite: bool = False) -> ShapeGeneralResult:
+    """Train ``pointnet`` on the shapes of ``datasets`` and write the checkpoint folder ``out_dir``.
+
+    The output folder is checked before any data is read; a failure leaves no folder behind.
+    """
+    from pushmodels.checkpoint import check_out_dir
+
+    check_out_dir(out_dir, overwrite=overwrite)
+    data = load_shape_set(datasets)
+    if len(data.shapes) < 2:
+        raise DatasetError(f"training a shape-general model needs several shapes, got {len(data.shapes)}; "
+                           "give a folder of per-shape datasets (`pushctl dataset build --shape shapes/ ...`).")
+    model, history, split = train_shape_general(data, config, progress=callback)
+    folder = save_shape_general(model, out_dir, data=data, config=config, history=history, split=split,
+                                command=command, overwrite=overwrite)
+    return ShapeGeneralResult(folder, history, split, len(data.shapes), len(data))
+
+
+def finetune_checkpoint(checkpoint: Any, dataset: str | Path, out_dir: str | Path, config: ShapeGeneralConfig, *,
+                        callback: Callable[[EpochRecord], None] | None = None, command: str = "",
+                        overwrite: bool = False) -> ShapeGeneralResult:
+    """Fine-tune a shape-general checkpoint (a loaded :class:`~pushmodels.checkpoint.Checkpoint`) on ``dataset``.
+
+    The result is an ordinary per-shape checkpoint of model ``pointnet`` for the dataset's shape.
+
+    Raises:
+        CheckpointError: the checkpoint is not shape-general.
+    """
+    from pushmodels.checkpoint import check_out_dir
+    from pushmodels.errors import CheckpointError
+
+    if not getattr(checkpoint.model, "shape_general", False):
+        raise CheckpointError(f"{checkpoint.name!r} is a per-shape {checkpoint.model.model_name!r} model; only "
+                              "shape-general models (pointnet) are fine-tuned. Train a per-shape model with "
+                              "`pushctl zoo train` instead.")
+    check_out_dir(out_dir, overwrite=overwrite)
+    model, history, split, data = finetune(checkpoint.model, dataset, config, progress=callback)
+    folder = save_shape_general(model, out_dir, data=data, config=config, history=history, split=split,
+                                command=command, finetuned_from=checkpoint.name, overwrite=overwrite)
+    return ShapeGeneralResult(folder, history, split, 1, len(data))

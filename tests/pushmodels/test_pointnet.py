@@ -138,9 +138,8 @@ def test_multi_shape_training_learns_saves_loads_and_fine_tunes(family_paths: li
     loaded = load_checkpoint(folder)
     for name, value in model.state_dict().items():
         assert torch.equal(value, loaded.model.state_dict()[name])
-    bound, warning = bind_to_shape(loaded, get_shape("U"))
+    bound = bind_to_shape(loaded, get_shape("U"))
     assert bound.shape.name == "U"
-    assert warning is None or "outside" in warning
     zero_shot = evaluate_shape_set(bound.model, load_shape_set([small_dataset_path]))["U"]["mean_mm"]
     assert np.isfinite(zero_shot)
 

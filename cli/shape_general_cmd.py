@@ -1,0 +1,81 @@
+"""``pushctl zoo train --model pointnet`` and ``pushctl zoo finetune``: the shape-general model.
+
+Examples::
+
+    pushctl shape random --count 200 --seed 0 --out shapes/family
+    pushctl dataset build --shape shapes/family --trajectories 20 --seed 0 --out data/family
+    pushctl zoo train --model pointnet --dataset data/family --out checkpoints/pointnet-any
+    pushctl zoo eval pointnet-any --dataset my_part.h5                       # zero-shot on a new shape
+    pushctl zoo finetune pointnet-any --dataset my_part.h5 --out checkpoints/pointnet-my_part
+"""
+
+from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+
+import typer
+
+from pushctl._progress import progress_bar
+
+
+def _command() -> str:
+    return "pushctl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else ""
+
+
+def _config(epochs: int | None, lr: float | None, seed: int, threads: int | None, *, finetuning: bool) -> object:
+    from pushmodels.shape_general import ShapeGeneralConfig
+
+    options: dict[str, object] = {"seed": seed, "threads": threads}
+    if epochs is not None:
+        options["epochs"] = epochs
+    if lr is not None:
+        options["learning_rate"] = lr
+    if finetuning:  # one shape: every batch is that shape; a gentler schedule
+        options.update(shapes_per_batch=1, pushes_per_shape=64, validation_shapes=0.0,
+                       epochs=options.get("epochs", 60), learning_rate=options.get("learning_rate", 3e-4))
+    return ShapeGeneralConfig(**options)  # type: ignore[arg-type]
+
+
+def train_shape_general(dataset: Path, out: Path | None, epochs: int | None, lr: float | None, seed: int,
+                        threads: int | None, overwrite: bool) -> None:
+    """The ``zoo train`` path of a shape-general model: many shapes in, one checkpoint out."""
+    from pushmodels.shape_general import train_pointnet
+
+    config = _config(epochs, lr, seed, threads, finetuning=False)
+    target = out or Path("checkpoints") / "pointnet-any"
+    with progress_bar("pointnet (all shapes)", total=config.epochs) as bar:  # type: ignore[attr-defined]
+        result = train_pointnet([dataset], target, config, command=_command(), overwrite=overwrite,  # type: ignore[arg-type]
+                                callback=lambda r: bar.advance(info=f"train {r.train_loss * 1e3:.2f} mm  "
+                                                                    f"unseen shapes {r.val_loss * 1e3:.2f} mm"))
+    best = min(r.val_loss for r in result.history)
+    typer.echo(f"wrote {result.out_dir}: {result.n_shapes} shapes, {result.n_transitions} transitions; best error "
+               f"on the held-out shapes {best * 1e3:.2f} mm per point after {len(result.history)} epochs")
+
+
+def finetune_command(
+    checkpoint: str = typer.Argument(..., help="A shape-general checkpoint: pointnet-any or a folder."),
+    dataset: Path = typer.Option(..., help="Pushes of the new shape (a few hundred are enough)."),
+    out: Path = typer.Option(..., "--out", "-o", help="Folder of the fine-tuned checkpoint."),
+    epochs: int = typer.Option(None, help="Epochs (default 60)."),
+    lr: float = typer.Option(None, help="Peak learning rate (default 3e-4)."),
+    seed: int = typer.Option(0, help="Seed of the split, the batches and the augmentations."),
+    threads: int = typer.Option(None, help="torch CPU threads."),
+    overwrite: bool = typer.Option(False, help="Replace an existing checkpoint folder."),
+) -> None:
+    """Adapt a shape-general model to one shape with a few hundred of its pushes."""
+    import pushmodels
+    from pushmodels.checkpoint import check_out_dir
+    from pushmodels.shape_general import finetune_checkpoint
+
+    check_out_dir(out, overwrite=overwrite)
+    config = _config(epochs, lr, seed, threads, finetuning=True)
+    loaded = pushmodels.resolve_checkpoint(checkpoint)
+    with progress_bar(f"fine-tuning {loaded.name}", total=config.epochs) as bar:  # type: ignore[attr-defined]
+        result = finetune_checkpoint(loaded, dataset, out, config, command=_command(),  # type: ignore[arg-type]
+                                     overwrite=overwrite,
+                                     callback=lambda r: bar.advance(info=f"held-out {r.val_loss * 1e3:.2f} mm"))
+    best = min(r.val_loss for r in result.history)
+    typer.echo(f"wrote {result.out_dir}: {result.n_transitions} transitions; best held-out error {best * 1e3:.2f} mm "
+               "per point")
