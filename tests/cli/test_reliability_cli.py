@@ -107,6 +107,8 @@ def test_deeply_nested_shape_json_is_one_line(one_error_line: ErrorLine) -> None
     (["control", "run", "--plot", "plot.txt"], "use a file ending in .png"),
     (["control", "bench", "--seed", "-3"], "--seed -3 must be"),
     (["zoo", "train", "--dataset", "d.h5", "--device", "meta"], "cannot run pushctl's models"),
+    (["zoo", "compare", "deep-U", "--plot", "x.txt"], "use a file ending in .png, .pdf or .svg"),
+    (["control", "run", "--threads", "100000"], "--threads 100000 must be an integer in [1, 1024]"),
 ])
 def test_bad_options_are_one_line_and_leave_nothing(one_error_line: ErrorLine, args: list[str],
                                                     message: str) -> None:
