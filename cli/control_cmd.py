@@ -45,8 +45,8 @@ def _set_threads(threads: int | None) -> None:
 
         from pushdata.errors import ConfigError
 
-        if threads < 1:
-            raise ConfigError(f"--threads {threads} must be at least 1.")
+        if not 1 <= threads <= 1024:
+            raise ConfigError(f"--threads {threads} must be an integer in [1, 1024].")
         torch.set_num_threads(threads)
 
 

@@ -187,7 +187,12 @@ def compare_command(
 ) -> None:
     """Put several checkpoints side by side in one table and one plot."""
     import pushmodels
+    from pushctl._checks import FIGURE_SUFFIXES, check_output_file
 
+    if plot is not None:
+        check_output_file(plot, FIGURE_SUFFIXES, "the comparison figure")
+    if csv is not None:
+        check_output_file(csv, (".csv",), "the comparison table")
     resolved = [pushmodels.resolve_checkpoint(c) for c in checkpoints]
     comparison = pushmodels.compare(resolved, dataset, plot_path=plot)
     print_table("comparison", _REPORT_COLUMNS, _report_rows(comparison.reports))
