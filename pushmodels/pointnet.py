@@ -315,6 +315,14 @@ class PointNetDynamics(DynamicsModel):
         delta = relative_pose(state.detach().double().cpu(), next_state.detach().double().cpu())
         set_statistics(self, features, delta)
 
+    def input_layout(self) -> list[str]:
+        """Names of the inputs (``config.json``): per-point columns, per-push features, the shape tokens."""
+        offsets = [f"offset{o:+.2f}_{axis}" for o in ARC_OFFSETS_M for axis in ("x", "y")]
+        rays = [f"ray{a:+.1f}rad" for a in RAY_ANGLES]
+        push = ["d_x", "d_y", "l", "c_cross_d", "c_dot_d", "cos_phi", "sin_phi", "l_d_x", "l_d_y", "l_c_cross_d"]
+        return ["c_x", "c_y", "n_x", "n_y", *offsets, *rays, *push,
+                f"shape: {N_OUTLINE} outline [x, y, n_x, n_y, 0] + cloud [x, y, 0, 0, 1] tokens, area, gyration"]
+
     def config(self) -> dict[str, Any]:
         """Architecture options: ``hidden``, ``encoder``, ``embed_dim``."""
         return {"hidden": list(self.hidden), "encoder": list(self.encoder_widths), "embed_dim": self.embed_dim}

@@ -501,9 +501,6 @@ def save_shape_general(model: PointNetDynamics, out_dir: str | Path, *, data: Sh
         metrics={"best_val_loss_m": best.val_loss, "best_epoch": best.epoch, "epochs_run": len(history),
                  "final_train_loss_m": history[-1].train_loss, "train_time_s": history[-1].seconds},
     )
-    meta["model"]["input_layout"] = ["static: c_x, c_y, n_x, n_y, outline offsets at "
-                                     f"{list(ARC_OFFSETS_M)} m (x, y)", "push: d_x, d_y, l, c_cross_d, c_dot_d, "
-                                     "cos_phi, sin_phi, l_d_x, l_d_y, l_c_cross_d", "shape: outline embedding"]
     extra = {"history.csv": _history_csv(history),
              "loss.png": loss_curve_png([r.train_loss for r in history], [r.val_loss for r in history],
                                         title=f"pointnet: training and validation ({len(data.shapes)} shapes)")}
