@@ -125,15 +125,15 @@ def _plan(shape: Shape, out: Path, config: Any, sim_config: Any, shard_size: int
     return _Plan(shape, config, sim_config, out, folder, single_file, ranges)
 
 
-def _make_folder(plan: _Plan) -> bool:
-    """Create the shard folder; True when this call created it."""
-    existed = plan.folder.is_dir()
+def _make_folder(plan: _Plan) -> list[Path]:
+    """Create the shard folder; return the folders this call created, innermost first."""
+    created = [p for p in (plan.folder, *plan.folder.parents) if not p.exists()]
     try:
         plan.folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise DatasetError(f"cannot create the folder {str(plan.folder)!r} for {str(plan.out)!r} "
                            f"({exc.strerror or exc}); choose another --out.") from exc
-    return not existed
+    return created
 
 
 def _remove_orphans(folder: Path) -> None:
@@ -203,11 +203,17 @@ def _finish(plan: _Plan, *, command: str, overwrite: bool) -> Path:
     return merged
 
 
-def _remove_if_empty(plan: _Plan, created: bool) -> None:
-    """After a failure, remove a shard folder that holds no shard (a fresh one, or the private work folder)."""
+def _remove_if_empty(plan: _Plan, created: list[Path]) -> None:
+    """After a failure, remove a shard folder that holds no shard (a fresh one, or the private work folder),
+    and the parent folders this build created for it."""
     folder = plan.folder
-    if not folder.is_dir() or not (created or plan.single_file):
+    if not folder.is_dir() or not (folder in created or plan.single_file):
         return
     if any(p.suffix == ".h5" for p in folder.iterdir()):
         return  # finished shards are kept: a rerun resumes from them
     shutil.rmtree(folder, ignore_errors=True)
+    for parent in created[1:]:
+        try:
+            parent.rmdir()  # only while empty
+        except OSError:
+            return

@@ -49,6 +49,8 @@ def test_failed_builds_leave_no_empty_folders(tmp_path: Path) -> None:
         build_dataset(SHAPE, tmp_path / "one.h5", TINY, address="127.0.0.1:1")
     with pytest.raises(ConfigError, match="--address only applies"):
         build_dataset(SHAPE, tmp_path / "folder", TINY, address="127.0.0.1:1")
+    with pytest.raises(ConfigError, match="--address only applies"):
+        build_dataset(SHAPE, tmp_path / "new" / "deeper" / "x.h5", TINY, address="127.0.0.1:1")
     assert list(tmp_path.iterdir()) == []
 
 
