@@ -15,11 +15,11 @@ runner = CliRunner()
 ErrorLine = Callable[[Any], str]  # the `one_error_line` fixture of conftest.py
 
 
-def test_list_shows_the_six_pretrained_models() -> None:
+def test_list_shows_the_pretrained_models() -> None:
     result = runner.invoke(app, ["zoo", "list", "--json"])
     assert result.exit_code == 0, result.output
     records = {r["name"]: r for r in json.loads(result.stdout)}
-    assert set(records) == {f"{m}-{s}" for m in ("baseline", "deep") for s in "ULM"}
+    assert set(records) >= {f"{m}-{s}" for m in ("baseline", "deep", "geo") for s in "ULM"}
     assert all(r["best_val_loss_mm"] < 18 for r in records.values())  # at or below the paper's curves
 
 
