@@ -39,6 +39,7 @@ OUTCOMES = ("start", "pushed", "success", *REFUSALS, *LOSSES)
 """Values of ``info["outcome"]``."""
 _START_TRIES = 100  # noisy start poses drawn before giving up on one clear of the obstacles
 _IMAGE_WIDTH, _IMAGE_HEIGHT = 480, 360  # px, the camera of pushcontrol.render.CameraConfig's defaults
+_OBJECT_RGBA = (0.15, 0.35, 0.85, 1.0)
 _CAMERA_EYE, _CAMERA_TARGET, _CAMERA_FOV = [0.55, -0.95, 0.85], [0.55, 0.02, 0.0], 48.0  # m, m, degrees
 
 
@@ -173,6 +174,11 @@ class PushEnv(gymnasium.Env[np.ndarray, dict[str, Any]]):
         })
         self._low, self._high = _observation_bounds(self.shape, self.sim.config, self.observe_cloud)
         self.observation_space = spaces.Box(self._low, self._high, dtype=np.float64)
+        if render_mode == "rgb_array":  # visual only: the object blue, so it shows on the white table squares
+            import pybullet as p
+
+            p.changeVisualShape(self.sim.object_id, -1, rgbaColor=list(_OBJECT_RGBA),
+                                physicsClientId=self.sim.client_id)
         self._state = self.sim.get_state()
         self._steps = 0
         self.on_physics_step: Callable[[], None] | None = None
