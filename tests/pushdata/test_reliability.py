@@ -229,3 +229,11 @@ def test_upgrade_refuses_what_it_cannot_convert(tmp_path: Path, kwargs: dict[str
 def test_upgrade_of_a_good_file_validates(tmp_path: Path) -> None:
     new = upgrade_file(_v0(tmp_path / "old.h5"), tmp_path / "new.h5")
     assert validate_file(new) == []
+
+
+def test_an_absurd_n_perimeter_inside_a_dataset_is_refused_before_any_table_is_built(tmp_path: Path) -> None:
+    path = write_dataset(tmp_path / "d.h5", SHAPE, _records(range(2)), seed=0, sim_config={}, collect_config={})
+    with h5py.File(path, "a") as f:
+        f.attrs["shape"] = json.dumps(dict(json.loads(f.attrs["shape"]), n_perimeter=10**9))
+    with pytest.raises(DatasetError, match="n_perimeter=1000000000 is outside \\[4, 1024\\]"):
+        load(path)
