@@ -52,20 +52,29 @@ class RefusalPenalty:
     """A planner cost: the task cost plus ``penalty`` for first actions at push points refused from the current pose.
 
     Refusals are geometric (the arm cannot reach, the rod would start inside the object or hit a box): from
-    the same pose the same point would most likely be refused again.
+    the same pose the same point would most likely be refused again. An ``approach_collision`` (the rod at its
+    stand-off point overlaps the object) depends on the shape, ``p`` and ``phi`` alone, not on the pose, and
+    in practice on ``p`` (points beside a notch collide at almost any ``phi``): such a point stays penalised
+    for the whole episode (:meth:`add_for_episode`).
     """
 
     def __init__(self, cost: TaskCost | PlannerCost, penalty: float) -> None:
         self._cost, self._penalty = cost, float(penalty)
         self._refused: torch.Tensor | None = None
+        self._fixed: torch.Tensor | None = None  # points of approach collisions
 
     def add(self, point: int) -> None:
         """Penalise perimeter point ``point`` as a first action from now on."""
         point_tensor = torch.tensor([float(point)], dtype=self._cost.dtype, device=self._cost.device)
         self._refused = point_tensor if self._refused is None else torch.cat([self._refused, point_tensor])
 
+    def add_for_episode(self, point: int) -> None:
+        """Penalise perimeter point ``point`` as a first action for the rest of the episode."""
+        row = torch.tensor([float(point)], dtype=self._cost.dtype, device=self._cost.device)
+        self._fixed = row if self._fixed is None else torch.cat([self._fixed, row])
+
     def clear(self) -> None:
-        """Forget the refused points (the object moved)."""
+        """Forget the points refused from the last pose (the object moved)."""
         self._refused = None
 
     def __call__(self, state: torch.Tensor, action: torch.Tensor, t: int) -> torch.Tensor:
@@ -73,6 +82,8 @@ class RefusalPenalty:
         total = self._cost(state, action, t)
         if t == 0 and self._refused is not None:
             total = total + self._penalty * torch.isin(action[:, 0], self._refused).to(total.dtype)
+        if t == 0 and self._fixed is not None:
+            total = total + self._penalty * torch.isin(action[:, 0], self._fixed).to(total.dtype)
         return total
 
 
@@ -114,6 +125,8 @@ class MPPIPolicy:
         if self._last is not None:
             if info.get("refused") or info.get("null_push"):
                 self._refusals.add(int(self._last[0]))
+                if info.get("refused") == "approach_collision":
+                    self._refusals.add_for_episode(int(self._last[0]))
                 self.controller.reset()
             else:
                 self._refusals.clear()
