@@ -26,9 +26,10 @@ strategy, the dynamics and cost only ever see integer values inside the bounds a
 **Invariant dynamics** (the fast path). When ``dynamics`` declares ``invariant = True`` and has a method
 ``displacement(action (N, A)) -> (N, 3)`` (e.g. :class:`pushmodels.geo.GeoMLP`), the state is a planar pose
 ``[x, y, theta]`` and each step's outcome is ``compose(x_t, displacement(u_t))`` with a displacement that does
-not depend on ``x_t``. The rollout then predicts all ``K x T`` displacements in **one** batched call and
-composes them along the horizon with cumulative sums (:func:`compose_horizon`) instead of ``T`` sequential
-dynamics calls; the costs are the same. ``MPPI(..., invariant=False)`` forces the sequential rollout.
+not depend on ``x_t``. The rollout then predicts all ``K x T`` displacements at once, independent of the
+states (one call on CUDA; on a CPU in cache-sized chunks of 2048 rows, see :data:`_CPU_DISPLACEMENT_ROWS`),
+and composes them along the horizon with cumulative sums (:func:`compose_horizon`) instead of ``T``
+sequential dynamics calls; the costs are the same. ``MPPI(..., invariant=False)`` forces the sequential rollout.
 
 The constructor decides every option once (strategy, terminal cost, nominal sample, rollout), so
 :meth:`MPPI.command` runs the same straight-line tensor code every call. All randomness comes from the controller's own
@@ -64,6 +65,10 @@ TerminalCost = Callable[[torch.Tensor], torch.Tensor]
 DISCRETE_STRATEGIES = ("round", "categorical")
 _DTYPES = {"float32": torch.float32, "float64": torch.float64}
 _BAD_COST = 1e12  # replaces NaN / inf costs so a diverging sample simply gets no weight
+_CPU_DISPLACEMENT_ROWS = 2048
+"""Rows per displacement call of the batched rollout on a CPU. Beyond a few thousand rows the activations of
+a model like geo-U (3 x 256) spill out of the CPU caches and one call gets slower than several: 10,000 rows
+took 52 ms in one call and 38 ms in chunks of 1000-2000 (1 thread, ``BENCHMARKS.md``). On CUDA: one call."""
 
 
 @dataclass(frozen=True)
@@ -196,6 +201,7 @@ class MPPI:
             raise ConfigError(f"MPPI(invariant=True) needs dynamics with invariant = True and a displacement(action) "
                               f"method; {type(dynamics).__name__} has none. Leave invariant unset.")
         self._rollout = self._rollout_invariant if self._displacement is not None else self._rollout_sequential
+        self._chunk = _CPU_DISPLACEMENT_ROWS if self.device.type == "cpu" else config.num_samples * config.horizon
         self._cost = cost
         self._terminal: TerminalCost = terminal_cost if terminal_cost is not None else self._zero_cost
         self._K, self._T, self._A = int(config.num_samples), int(config.horizon), space.dim
@@ -295,7 +301,12 @@ class MPPI:
         if displacement is None:  # not reached: the constructor picks this rollout only with a displacement
             return self._rollout_sequential(x0, actions)
         by_step = actions.transpose(0, 1)  # (T, K, A) view: row t * K + k is action t of sample k
-        delta = displacement(by_step.reshape(self._T * self._K, self._A)).reshape(self._T, self._K, 3)
+        flat = by_step.reshape(self._T * self._K, self._A)
+        if self._chunk >= len(flat):
+            delta = displacement(flat)
+        else:
+            delta = torch.cat([displacement(part) for part in torch.split(flat, self._chunk)])
+        delta = delta.reshape(self._T, self._K, 3)
         states = compose_horizon(x0.expand(self._K, -1), delta.to(self.dtype))  # (T, K, 3)
         total = torch.zeros(self._K, dtype=self.dtype, device=self.device)
         for t in range(self._T):

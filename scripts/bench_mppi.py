@@ -6,6 +6,8 @@ Usage::
     python scripts/bench_mppi.py --part timing --threads 1 --calls 50
     python scripts/bench_mppi.py --part strategies --seeds 10
     python scripts/bench_mppi.py --model standin       # the paper-layout stand-in MLP instead of pushmodels
+    python scripts/bench_mppi.py --part timing --model geo --threads 1   # the invariant geo-U: batched rollout
+    python scripts/bench_mppi.py --part timing --model geo --geo-hidden 64,64 --threads 1   # a smaller geo
     python scripts/bench_mppi.py --part closedloop --seeds 5   # run_task in PyBullet, both strategies
 
 Timing: median wall time of ``command()`` over ``--calls`` calls after ``--warmup`` calls, K=1000 samples,
@@ -14,6 +16,10 @@ or a stand-in MLP of the same architecture fed the paper's dense one-hot input r
 (:class:`pushcontrol.TaskCost`). The same model, cost, K, T, sigma and lambda drive ``pytorch_mppi.MPPI``
 (``pip install --no-deps pytorch-mppi arm-pytorch-utilities pytorch-seed``, plus ``scipy``), whose dynamics
 round and clip ``p`` to a reachable index, the paper's way.
+
+With ``--model geo`` (the pretrained SE(2)-invariant ``geo-<shape>``) our MPPI predicts all K x T pushes in one
+batched call and composes them along the horizon; the table then also shows our sequential rollout of the same
+model (``MPPI(..., invariant=False)``) and the ratio pytorch_mppi / ours, side by side in one run.
 
 Strategies: MPPI with ``"round"`` and ``"categorical"`` on the analytic point robot of the tests (n circular
 headings, n = 8 as in the tests and n = 48 like the perimeter table; speed up to 0.1 m per step), from the
@@ -36,6 +42,7 @@ import numpy as np
 import torch
 
 from pushcontrol import MPPI, ActionSpace, MPPIConfig, TaskCost, get_task, push_action_space
+from pushcontrol.mppi import _CPU_DISPLACEMENT_ROWS
 from pushdata.shapes import Shape, get_shape
 from pushdata.sim.config import ActionBounds
 
@@ -65,7 +72,18 @@ class StandInBaseline(torch.nn.Module):
         return state + 0.01 * self.net(x)
 
 
-def make_model(kind: str, shape: Shape) -> tuple[Callable[[torch.Tensor, torch.Tensor], torch.Tensor], str]:
+def make_model(kind: str, shape: Shape, geo_hidden: str = ""
+               ) -> tuple[Callable[[torch.Tensor, torch.Tensor], torch.Tensor], str]:
+    if kind == "geo" and geo_hidden:  # timing only: an untrained geo of another size
+        import pushmodels
+
+        torch.manual_seed(0)
+        hidden = [int(w) for w in geo_hidden.split(",")]
+        return pushmodels.create("geo", shape, hidden=hidden), f"geo with hidden {hidden}, random weights (invariant)"
+    if kind == "geo":
+        import pushmodels
+
+        return pushmodels.load_pretrained(f"geo-{shape.name}"), f"pretrained geo-{shape.name} (invariant)"
     if kind in ("auto", "pushmodels"):
         try:
             import pushmodels
@@ -103,9 +121,10 @@ def best_of_rounds(contenders: dict[str, Callable[[], object]], warmup: int, cal
     return best
 
 
-def ours(model, cost: TaskCost, space: ActionSpace, strategy: str, state: torch.Tensor) -> Callable[[], object]:
+def ours(model, cost: TaskCost, space: ActionSpace, strategy: str, state: torch.Tensor,
+         invariant: bool | None = None) -> Callable[[], object]:
     config = MPPIConfig(noise_sigma=SIGMA, num_samples=K, horizon=T, lambda_=LAMBDA, discrete_strategy=strategy)
-    controller = MPPI(model, cost, space, config, terminal_cost=cost.terminal)
+    controller = MPPI(model, cost, space, config, terminal_cost=cost.terminal, invariant=invariant)
     return lambda: controller.command(state)
 
 
@@ -138,15 +157,24 @@ def theirs(model, cost: TaskCost, space: ActionSpace, state: torch.Tensor) -> Ca
 
 def timing(args: argparse.Namespace) -> None:
     shape = get_shape(args.shape)
-    model, model_name = make_model(args.model, shape)
+    model, model_name = make_model(args.model, shape, args.geo_hidden)
+    invariant = bool(getattr(model, "invariant", False))
     space = push_action_space(shape, ActionBounds(max_phi=math.pi / 2, max_push_length=0.1))
     print(f"planning time per command(), K={K}, T={T}, shape {shape.name}, model: {model_name}, "
           f"torch {torch.__version__}, {torch.get_num_threads()} thread(s); best of {args.rounds} interleaved "
           f"rounds of the median of {args.calls} calls (ms)")
-    print(f"{'task':<10} {'ours round':>11} {'ours categ.':>12} {'pytorch_mppi':>13} {'model x T':>10} "
-          f"{'cost x T':>9}")
+    if invariant:
+        print(f"ours: all K x T displacements at once (in chunks of {_CPU_DISPLACEMENT_ROWS} rows), composed "
+              "along the horizon; 'seq.': the same model and MPPI with T sequential calls (invariant=False); "
+              "ratio: pytorch_mppi / ours round")
+        print(f"{'task':<10} {'ours round':>11} {'ours categ.':>12} {'round seq.':>11} {'pytorch_mppi':>13} "
+              f"{'ratio':>6} {'model K x T':>12} {'model x T':>10} {'cost x T':>9}")
+    else:
+        print(f"{'task':<10} {'ours round':>11} {'ours categ.':>12} {'pytorch_mppi':>13} {'model x T':>10} "
+              f"{'cost x T':>9}")
     rows = torch.tensor(get_task("forward").start).expand(K, 3).contiguous()
     push = torch.tensor([[float(shape.reachable_indices[0]), 0.0, 0.05]]).expand(K, 3).contiguous()
+    pushes = push.repeat(T, 1)
     for task_name in ("forward", "obstacle"):
         task = get_task(task_name)
         cost = TaskCost(task, shape)
@@ -155,13 +183,22 @@ def timing(args: argparse.Namespace) -> None:
             contenders = {"round": ours(model, cost, space, "round", state),
                           "categorical": ours(model, cost, space, "categorical", state),
                           "model": lambda: model(rows, push), "cost": lambda c=cost: c(rows, push, 0)}
+            if invariant:
+                contenders["round_seq"] = ours(model, cost, space, "round", state, invariant=False)
+                contenders["batch"] = lambda: [model.displacement(part)  # type: ignore[attr-defined]
+                                               for part in torch.split(pushes, _CPU_DISPLACEMENT_ROWS)]
             other = theirs(model, cost, space, state)
             if other is not None:
                 contenders["pytorch_mppi"] = other
             best = best_of_rounds(contenders, args.warmup, args.calls, args.rounds)
         other_text = f"{best['pytorch_mppi']:13.1f}" if other is not None else f"{'n/a':>13}"
-        print(f"{task_name:<10} {best['round']:11.1f} {best['categorical']:12.1f} {other_text} "
-              f"{T * best['model']:10.1f} {T * best['cost']:9.1f}")
+        if invariant:
+            ratio = f"{best['pytorch_mppi'] / best['round']:6.2f}" if other is not None else f"{'n/a':>6}"
+            print(f"{task_name:<10} {best['round']:11.1f} {best['categorical']:12.1f} {best['round_seq']:11.1f} "
+                  f"{other_text} {ratio} {best['batch']:12.1f} {T * best['model']:10.1f} {T * best['cost']:9.1f}")
+        else:
+            print(f"{task_name:<10} {best['round']:11.1f} {best['categorical']:12.1f} {other_text} "
+                  f"{T * best['model']:10.1f} {T * best['cost']:9.1f}")
     if "pytorch_mppi" not in contenders:
         print("pytorch_mppi not installed: pip install --no-deps pytorch-mppi arm-pytorch-utilities pytorch-seed; "
               "pip install scipy")
@@ -251,7 +288,10 @@ def main() -> None:
     parser.add_argument("--part", choices=("all", "timing", "strategies", "closedloop"), default="all")
     parser.add_argument("--checkpoint", default="", help="closedloop: a model checkpoint folder (default: the "
                         "hand-written KinematicPushModel)")
-    parser.add_argument("--model", choices=("auto", "pushmodels", "standin"), default="auto")
+    parser.add_argument("--model", choices=("auto", "pushmodels", "standin", "geo"), default="auto",
+                        help="timing: baseline (random weights), the stand-in MLP, or the pretrained geo-<shape>")
+    parser.add_argument("--geo-hidden", default="", help="timing with --model geo: an untrained geo with these "
+                        "hidden widths, e.g. 64,64 (default: the pretrained geo-<shape>, 256,256,256)")
     parser.add_argument("--shape", default="U")
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: leave torch's default)")
     parser.add_argument("--calls", type=int, default=50)
