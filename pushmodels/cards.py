@@ -21,6 +21,7 @@ import re
 from pathlib import Path
 from typing import Any
 
+from pushdata.errors import PushctlError
 from pushmodels.config import TrainConfig
 
 __all__ = ["CARD_FILE", "LICENSE", "MODEL_TAGS", "front_matter", "model_card"]
@@ -158,11 +159,22 @@ def _metric_entries(metrics: dict[str, Any]) -> list[dict[str, Any]]:
 def _train_command(arch: str, data_file: str | None, train: dict[str, Any]) -> str:
     parts = ["pushctl zoo train", f"--model {arch}", f"--dataset {data_file or 'DATASET.h5'}"]
     if train:
-        defaults = TrainConfig().to_dict()
+        defaults = _train_defaults(arch)
         for key, flag in _CLI_FLAGS.items():
             if key in train and train[key] != defaults.get(key) and train[key] is not None:
                 parts.append(f"{flag} {train[key]}")
     return " ".join(parts)
+
+
+def _train_defaults(arch: str) -> dict[str, Any]:
+    """What ``pushctl zoo train --model arch`` uses when an option is not given (the model's own epochs and lr)."""
+    defaults = TrainConfig().to_dict()
+    try:
+        config = TrainConfig(model=arch)
+        defaults.update(epochs=config.resolved_epochs(), lr=config.resolved_lr())
+    except PushctlError:  # an architecture this installation does not register
+        pass
+    return defaults
 
 
 def _body(name: str, arch: str, shape_name: str, model: dict[str, Any], metrics: dict[str, Any],
