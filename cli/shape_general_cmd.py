@@ -72,6 +72,12 @@ def finetune_command(
     check_out_dir(out, overwrite=overwrite)
     config = _config(epochs, lr, seed, threads, finetuning=True)
     loaded = pushmodels.resolve_checkpoint(checkpoint)
+    if not getattr(loaded.model, "shape_general", False):  # before the progress bar
+        from pushmodels.errors import CheckpointError
+
+        raise CheckpointError(f"{loaded.name!r} is a per-shape {loaded.model.model_name!r} model; only "
+                              "shape-general models (pointnet) are fine-tuned. Train a per-shape model with "
+                              "`pushctl zoo train` instead.")
     with progress_bar(f"fine-tuning {loaded.name}", total=config.epochs) as bar:  # type: ignore[attr-defined]
         result = finetune_checkpoint(loaded, dataset, out, config, command=_command(),  # type: ignore[arg-type]
                                      overwrite=overwrite,

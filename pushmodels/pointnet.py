@@ -263,7 +263,7 @@ class PointNetDynamics(DynamicsModel):
         if self.training:
             return self.encoder(self.outline[None], self.global_features[None])[0]
         if self._cached_embedding is None or self._cached_embedding.device != self.outline.device:
-            with torch.no_grad():
+            with torch.inference_mode(False), torch.no_grad():  # a normal tensor, usable outside inference mode
                 self._cached_embedding = self.encoder(self.outline[None], self.global_features[None])[0]
         return self._cached_embedding
 
@@ -284,18 +284,26 @@ class PointNetDynamics(DynamicsModel):
             h = self.act(linear(h))
         return self.output_layer(h)
 
+    def features(self, state: torch.Tensor | None, action: torch.Tensor,
+                 point_index_: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """Raw per-push features ``(B, 10)`` and point indices ``(B,)``; ``state`` is not used (invariant)."""
+        del state
+        action = action.to(self.cloud_body.dtype)
+        p = point_index(action, self.n_points) if point_index_ is None else torch.remainder(point_index_.long(),
+                                                                                          self.n_points)
+        return push_features(self.static_table.index_select(0, p), action), p
+
+    def network(self, features: torch.Tensor, p: torch.Tensor) -> torch.Tensor:
+        """Standardised ``delta (B, 3)`` from the features of :meth:`features` and the bound shape's embedding."""
+        embedding = self.embedding().expand(len(p), -1)
+        return self.network_batch(self.static_table.index_select(0, p), features, embedding)
+
     def displacement(self, action: torch.Tensor, point_index_: torch.Tensor | None = None) -> torch.Tensor:
         """Body-frame displacements ``(B, 3)`` ``[dx_body (m), dy_body (m), dtheta (rad)]`` of actions ``(B, 3)``.
 
         The same for every world pose. ``p`` is rounded and taken modulo ``n_p``; no validation (hot path).
         """
-        action = action.to(self.cloud_body.dtype)
-        p = point_index(action, self.n_points) if point_index_ is None else torch.remainder(point_index_.long(),
-                                                                                          self.n_points)
-        static = self.static_table.index_select(0, p)
-        embedding = self.embedding().expand(len(action), -1)
-        out = self.network_batch(static, push_features(static, action), embedding)
-        return out * self.output_std + self.output_mean
+        return self.network(*self.features(None, action, point_index_)) * self.output_std + self.output_mean
 
     def predict_delta(self, state: torch.Tensor, action: torch.Tensor,
                       point_index: torch.Tensor | None = None) -> torch.Tensor:
