@@ -65,14 +65,15 @@ class FieldConfig:
         margin: the boxes are grown by this much (m) before the footprint is tested against them; the
             planner's own margin (``CostWeights.obstacle_margin``) is a good value, so that the way the field
             shows stays clear of the planner's penalty.
-        workspace_margin: the centre must stay this far (m) inside the workspace.
+        workspace_margin: the centre must stay this far (m) inside the workspace: pushes land 1-2 cm off the
+            model's prediction, and a centre outside the workspace ends the run.
         turn_radius: cost (m) of turning by one radian; ``None``: the shape's mean cloud-point radius.
     """
 
     resolution: float = 0.005
     headings: int = 24
     margin: float = 0.04
-    workspace_margin: float = 0.02
+    workspace_margin: float = 0.04
     turn_radius: float | None = None
 
     def __post_init__(self) -> None:

@@ -25,8 +25,8 @@ Three parts, each usable alone, put together by :func:`pushcontrol.run.run_task`
 
 Fields are built once per (task, shape, field settings, workspace) and kept (:func:`task_field`, the last
 :data:`_CACHE_SIZE` of them), so a series of runs builds one. If the start is not connected to the goal with
-the field's margin, the margin is halved (then 1 cm, then none) until it is: a way that only exists closer to
-a box than the planner's margin is still a way, just a tight one.
+the field's margins (boxes and workspace edge), both are halved (then quartered, then dropped) until it is:
+a way that only exists closer to a box than the planner's margin is still a way, just a tight one.
 """
 
 from __future__ import annotations
@@ -118,8 +118,9 @@ class NavigationConfig:
 def task_field(task: Task, shape: Shape, config: FieldConfig, workspace: Workspace) -> CostToGo:
     """The (cached) cost-to-go of ``task`` for ``shape``; the margin shrinks until the start is connected.
 
-    Returns the field at the largest margin of ``config.margin``, half of it, 1 cm and 0 that connects the
-    start to the goal (the last one tried if none does: :meth:`CostToGo.reachable` then says so).
+    Returns the field with the largest of the margins (``config.margin`` and ``config.workspace_margin``
+    together) times 1, 1/2, 1/4 and 0 that connects the start to the goal (the last one tried if none does:
+    :meth:`CostToGo.reachable` then says so).
     """
     key = (task.goal, task.start, task.obstacles, shape.name, shape.polygon_body.tobytes(), config,
            workspace.low, workspace.high)
@@ -127,10 +128,11 @@ def task_field(task: Task, shape: Shape, config: FieldConfig, workspace: Workspa
     if cached is not None:
         _FIELDS.move_to_end(key)
         return cached
-    margins = sorted({config.margin, config.margin / 2, min(config.margin, 0.01), 0.0}, reverse=True)
     built = None
-    for margin in margins:
-        built = build_field(task, shape, dataclasses.replace(config, margin=margin), workspace=workspace)
+    for scale in (1.0, 0.5, 0.25, 0.0):
+        tried = dataclasses.replace(config, margin=config.margin * scale,
+                                    workspace_margin=config.workspace_margin * scale)
+        built = build_field(task, shape, tried, workspace=workspace)
         if built.reachable(task.start):
             break
     assert built is not None  # margins is never empty

@@ -102,7 +102,7 @@ def random_scene(shape: Shape, seed: int, index: int, config: SceneConfig | None
         if task is None or not _clear(task, shape, config.clearance):
             continue
         cost_to_go = task_field(task, shape, field, region)
-        if cost_to_go.config.margin < field.margin or not cost_to_go.reachable(task.start):
+        if cost_to_go.config != field or not cost_to_go.reachable(task.start):
             continue  # connected only with a smaller margin than the field's: too tight for a benchmark
         if _detour(cost_to_go, task) < config.min_detour:
             continue
