@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import pytest
 import torch
@@ -29,7 +30,7 @@ def test_compose_horizon_equals_composing_step_by_step() -> None:
     assert (poses[..., 2] > -math.pi).all() and (poses[..., 2] <= math.pi).all()
 
 
-def _controller(model: object, task_name: str, invariant: bool | None, seed: int) -> tuple[MPPI, torch.Tensor]:
+def _controller(model: Any, task_name: str, invariant: bool | None, seed: int) -> tuple[MPPI, torch.Tensor]:
     shape = get_shape("U")
     task = get_task(task_name)
     cost = TaskCost(task, shape)

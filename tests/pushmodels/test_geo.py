@@ -62,7 +62,9 @@ def test_bad_options_are_config_errors() -> None:
 
 def test_push_features_are_the_body_frame_geometry_of_the_action() -> None:
     shape = get_shape("L")
-    model = pushmodels.create("geo", shape).double()
+    model = pushmodels.create("geo", shape)
+    assert isinstance(model, GeoMLP)
+    model = model.double()
     action = _actions(64, shape.n_perimeter, 1).double()
     features, p = model.push_features(action)
     names = list(model.feature_names()[model.n_static:])

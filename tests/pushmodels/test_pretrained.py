@@ -25,8 +25,8 @@ def zoo(trained: dict, tmp_path: Path) -> Path:
 @pytest.mark.slow
 def test_list_and_load_pretrained(zoo: Path, trained: dict) -> None:
     records = pushmodels.list_pretrained(root=zoo)
-    assert [r["name"] for r in records] == ["baseline-U", "deep-U"]
-    deep = records[1]
+    assert [r["name"] for r in records] == sorted(f"{name}-U" for name in trained)  # every registered model
+    deep = next(r for r in records if r["name"] == "deep-U")
     assert deep["model"] == "deep" and deep["shape"] == "U"
     assert deep["best_val_loss_mm"] == pytest.approx(trained["deep"].metrics["best_val_loss_m"] * 1e3)
     model = pushmodels.load_pretrained("deep-U", root=zoo)
