@@ -11,11 +11,11 @@ the body frame, from the shape's perimeter table (:data:`GEO_FEATURES`)::
     l, cos phi, sin phi, l d, l (c x d)    push length (m) and its products with the direction and the arm
     c[p -+ k] - c, k = 1 .. neighbours     the outline around the contact (m): corners, concavities
 
-and its output is the body-frame displacement ``delta = [dx_body, dy_body, dtheta]`` composed onto ``x_t``
-(:mod:`pushmodels.base`), so ``geo`` is exactly invariant under planar rigid motions and says so
-(:attr:`GeoMLP.invariant`); :meth:`GeoMLP.displacement` predicts ``delta`` from actions alone, which lets a
-planner predict all ``K x T`` pushes of a horizon in one batch and compose them along it
-(:class:`pushcontrol.mppi.MPPI` does).
+and its output is the body-frame displacement ``delta = [dx_body, dy_body, dtheta]`` (by default as
+``l * g(features)``: a push of length 0 moves nothing) composed onto ``x_t`` (:mod:`pushmodels.base`), so
+``geo`` is exactly invariant under planar rigid motions and says so (:attr:`GeoMLP.invariant`);
+:meth:`GeoMLP.displacement` predicts ``delta`` from actions alone, which lets a planner predict all
+``K x T`` pushes of a horizon at once and compose them along it (:class:`pushcontrol.mppi.MPPI` does).
 
 The features that depend on ``p`` only (``c``, ``n``, the neighbours) are a per-point table: the first layer
 multiplies that table once per call (``n_p`` rows) and gathers the row of each push, like
