@@ -6,6 +6,7 @@ Examples::
     pushctl control run --task forward --shape U                   # the zoo's deep-U model, one run
     pushctl control run --task obstacle --shape M --model baseline --runs 5 --seed 0
     pushctl control run --task rotate --shape L --render rotate_L.gif --plot rotate_L.png
+    pushctl control run --task forward --render forward.gif --fps 15 --frames-per-push 10
     pushctl control run --task my_task.toml --checkpoint checkpoints/deep-U --strategy round
     pushctl control bench --out results/ --overwrite               # Tables I-III: 3 x 3 x 2 cells x 5 runs
     pushctl reproduce --tasks forward --shapes U --runs 2          # the same command, shorter
@@ -111,6 +112,9 @@ def run_command(
     start_noise: float = typer.Option(0.0, help="Std (m) of a Gaussian perturbation of the start position per run."),
     angle_noise: float = typer.Option(0.0, help="Std (rad) of a perturbation of the start angle per run."),
     render: Path = typer.Option(None, help="Record the runs as an animation (.gif, or .mp4 with imageio-ffmpeg)."),
+    fps: float = typer.Option(10.0, help="--render: frames per second while a push is shown in motion."),
+    frames_per_push: int = typer.Option(6, help="--render: frames of each push in motion (the rod moving, the "
+                                        "object sliding) before its frame at rest; 0 shows only the frames at rest."),
     plot: Path = typer.Option(None, help="Write a top-down plot of the runs (.png, .pdf or .svg)."),
     device: str = typer.Option("cpu", help="torch device for the model and MPPI, e.g. cpu or cuda."),
     threads: int = typer.Option(1, help="torch CPU threads for planning."),
@@ -119,6 +123,7 @@ def run_command(
 ) -> None:
     """Push the shape to the task's goal: plan with MPPI from the measured state, push in PyBullet, repeat."""
     from pushcontrol.job import run_job
+    from pushcontrol.render import CameraConfig
     from pushcontrol.tasks import get_task
 
     check_seed(seed)
@@ -133,6 +138,7 @@ def run_command(
                           "--dataset <a dataset of this shape>` and pass its folder with --checkpoint.")
     _set_threads(threads)
     config = _run_config(strategy, samples, horizon, lambda_, device, start_noise, angle_noise)
+    camera = CameraConfig(fps=fps, frames_per_push=frames_per_push)
 
     def on_step(index: int, event: StepEvent) -> None:
         if not quiet and event.action is not None:
@@ -142,7 +148,7 @@ def run_command(
                        f"{event.planning_seconds * 1e3:5.0f} ms [{event.outcome}]", err=True)
 
     job = run_job(get_task(task), config, model=model, shape=shape, checkpoint=checkpoint, runs=runs, seed=seed,
-                  render=render, plot=plot, callback=on_step)
+                  render=render, plot=plot, callback=on_step, camera=camera)
     results, title = job.results, job.title
     if job.animation is not None:
         typer.echo(f"wrote {job.animation} ({job.frames} frames)", err=as_json)

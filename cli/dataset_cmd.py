@@ -5,6 +5,7 @@ Examples::
     pushctl dataset build --shape U                       # 200 x 10 pushes -> datasets/U.h5
     pushctl dataset build --shape my_part.json --trajectories 50 --workers 2 --out data/part.h5
     pushctl dataset info datasets/U.h5
+    pushctl dataset plot datasets/U.h5 --out coverage.png
     pushctl dataset validate datasets/U.h5
     pushctl dataset upgrade old.h5 --out new.h5
     pushctl dataset build --shape U --shape L --trajectories 5000 --shard-size 500 --backend ray --out data/
@@ -169,6 +170,27 @@ def _info_fields(summary: dict[str, Any]) -> list[tuple[str, str]]:
     for key, value in left.items():  # keys this code does not know yet
         fields.append((key.replace("_", " "), f"{value:.4g}" if isinstance(value, float) else str(value)))
     return fields
+
+
+@app.command("plot")
+@user_errors
+def plot_command(
+    path: Path = typer.Argument(..., help="A dataset file or shard folder."),
+    out: Path = typer.Option(Path("coverage.png"), "--out", "-o", help="The figure (.png, .pdf or .svg)."),
+) -> None:
+    """Draw what a dataset covers: push points on the outline, phi and l, start poses, motion per push."""
+    from pushdata.coverage import plot_coverage
+    from pushdata.errors import ConfigError
+
+    if out.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise ConfigError(f"cannot write a figure to {str(out)!r}: use a file ending in .png, .pdf or .svg.")
+    blocker = next((parent for parent in out.parents if parent.exists() and not parent.is_dir()), None)
+    if blocker is not None:
+        raise ConfigError(f"cannot write {str(out)!r}: {str(blocker)!r} is a file, not a folder.")
+    figure = plot_coverage(load(path))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(out, dpi=110)
+    typer.echo(f"wrote {out}")
 
 
 @app.command("validate")

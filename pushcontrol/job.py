@@ -11,6 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from pushcontrol.render import CameraConfig
 from pushcontrol.run import RunConfig, RunResult, StepEvent, run_series
 from pushcontrol.tasks import Task
 from pushdata.shapes import Shape
@@ -52,6 +53,7 @@ def run_job(
     render: str | Path | None = None,
     plot: str | Path | None = None,
     callback: Callable[[int, StepEvent], None] | None = None,
+    camera: CameraConfig | None = None,
 ) -> JobResult:
     """Run ``runs`` closed-loop runs of ``task`` and write the requested pictures.
 
@@ -60,9 +62,10 @@ def run_job(
         config: closed-loop settings; ``config.mppi.device`` is also where the model goes.
         model, shape, checkpoint: which dynamics model (see :func:`pushcontrol.reproduce.load_dynamics`).
         runs, seed: run ``i`` uses the MPPI seed derived from ``(seed, i)``.
-        render: ``.gif``/``.mp4`` to record the runs to (fixed camera, DIRECT mode).
+        render: ``.gif``/``.mp4`` to record the runs to (fixed camera, DIRECT mode), the pushes in motion.
         plot: ``.png``/``.pdf``/``.svg`` for the top-down plot of the object's path.
         callback: called with ``(run index, event)`` after every planning step and push.
+        camera: the recording's camera, frame rate and frames per push (:class:`CameraConfig`).
     """
     from contextlib import nullcontext
 
@@ -79,7 +82,7 @@ def run_job(
     title = f"{task.name} {pushed.name} {label}"
     animation, frames = None, 0
     with PushSim(pushed) as sim:
-        recording = Recorder(sim, task, title=title) if render_path is not None else nullcontext()
+        recording = Recorder(sim, task, camera, title=title) if render_path is not None else nullcontext()
         with recording as recorder:
             def on_step(index: int, event: StepEvent) -> None:
                 if recorder is not None:
@@ -87,7 +90,8 @@ def run_job(
                 if callback is not None:
                     callback(index, event)
 
-            results = run_series(task, dynamics, sim, config, runs=runs, seed=seed, callback=on_step)
+            results = run_series(task, dynamics, sim, config, runs=runs, seed=seed, callback=on_step,
+                                 on_physics_step=recorder.on_physics_step if recorder is not None else None)
             if recorder is not None and render_path is not None:
                 animation, frames = recorder.save(render_path), len(recorder.frames)
         workspace = (sim.config.workspace_low, sim.config.workspace_high)

@@ -52,6 +52,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from types import TracebackType
 from typing import Any
@@ -185,6 +186,7 @@ class PushSim:
         self._rng = np.random.default_rng(0)  # reset(seed=...) reseeds; without it runs still repeat
         self._state = np.array([*np.add(cfg.start_low, cfg.start_high) / 2.0, 0.0])
         self._failure: str | None = None
+        self._on_step: Callable[[], None] | None = None  # the hook of the push under way, if any
         self._place(self._state)
 
     @property
@@ -349,8 +351,14 @@ class PushSim:
         return body_to_world(self.shape.cloud_body, np.asarray(state, dtype=float))
 
     # ------------------------------------------------------------------ the push
-    def push(self, action: Any) -> PushResult:
+    def push(self, action: Any, *, on_step: Callable[[], None] | None = None) -> PushResult:
         """Execute ``action = [p, phi, l]`` from the current state (see the module docstring).
+
+        Args:
+            action: ``[p, phi, l]``.
+            on_step: called after every physics step of the push (the rod driving, then the object settling),
+                e.g. to note poses and film the push (``pushcontrol.render``). It must only read the
+                simulation; a refused push calls it never.
 
         Returns:
             The :class:`PushResult`; the simulator's state becomes ``result.state_after``.
@@ -362,12 +370,14 @@ class PushSim:
                 state unchanged; after the others call :meth:`reset` or :meth:`set_state`.
         """
         wall_start = time.perf_counter()
+        self._on_step = on_step
         try:
             result = self._push(action)
         except SimulationError:
             self.stats.failures += 1
             raise
         finally:
+            self._on_step = None
             self.stats.push_seconds += time.perf_counter() - wall_start
         self.stats.pushes += 1
         return result
@@ -460,6 +470,8 @@ class PushSim:
         self._p.stepSimulation(physicsClientId=self._client)
         self.stats.step_seconds += time.perf_counter() - started
         self.stats.sim_steps += 1
+        if self._on_step is not None:
+            self._on_step()
 
     # ------------------------------------------------------------------ helpers
     def _read_state(self) -> np.ndarray:
