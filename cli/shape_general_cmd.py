@@ -34,7 +34,7 @@ def _config(epochs: int | None, lr: float | None, seed: int, threads: int | None
         options["learning_rate"] = lr
     if finetuning:  # one shape: every batch is that shape; a gentler schedule
         options.update(shapes_per_batch=1, pushes_per_shape=64, validation_shapes=0.0,
-                       epochs=options.get("epochs", 60), learning_rate=options.get("learning_rate", 3e-4))
+                       epochs=options.get("epochs", 200), learning_rate=options.get("learning_rate", 1e-3))
     return ShapeGeneralConfig(**options)  # type: ignore[arg-type]
 
 
@@ -58,8 +58,8 @@ def finetune_command(
     checkpoint: str = typer.Argument(..., help="A shape-general checkpoint: pointnet-any or a folder."),
     dataset: Path = typer.Option(..., help="Pushes of the new shape (a few hundred are enough)."),
     out: Path = typer.Option(..., "--out", "-o", help="Folder of the fine-tuned checkpoint."),
-    epochs: int = typer.Option(None, help="Epochs (default 60)."),
-    lr: float = typer.Option(None, help="Peak learning rate (default 3e-4)."),
+    epochs: int = typer.Option(None, help="Epochs (default 200)."),
+    lr: float = typer.Option(None, help="Peak learning rate (default 1e-3)."),
     seed: int = typer.Option(0, help="Seed of the split, the batches and the augmentations."),
     threads: int = typer.Option(None, help="torch CPU threads."),
     overwrite: bool = typer.Option(False, help="Replace an existing checkpoint folder."),

@@ -422,13 +422,17 @@ def load_dynamics(
         ShapeError: unknown shape.
     """
     from pushdata.shapes import get_shape
-    from pushmodels import CheckpointError, load_pretrained, resolve_checkpoint
+    from pushmodels import CheckpointError, list_pretrained, load_pretrained, resolve_checkpoint
     from pushmodels.binding import bind_to_shape, is_shape_general
     from pushmodels.checkpoint import shapes_match
 
     if checkpoint is None:
         name = f"{model}-{shape if shape is not None else 'U'}"
         wanted = get_shape(shape) if shape is not None else None
+        zoo = {record["name"] for record in list_pretrained()}
+        if name not in zoo and f"{model}-any" in zoo:  # a shape-general zoo model, bound to this shape
+            general = resolve_checkpoint(f"{model}-any", device=device)
+            return bind_to_shape(general, wanted or get_shape("U")).model, f"{model}-any"
         dynamics = load_pretrained(name, device=device)
         if wanted is not None and not shapes_match(dynamics.shape, wanted):
             raise CheckpointError(f"zoo model {name!r} was trained for another geometry than shape {shape!r}.")
