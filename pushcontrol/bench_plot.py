@@ -15,7 +15,7 @@ Example::
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -29,7 +29,8 @@ _MODEL_COLOURS = ("#1f4e9c", "#c0392b", "#16a085", "#8e44ad", "#d35400")
 _SHAPE_ROWS = {"U": "U shape", "L": "L shape", "M": "Block M"}
 
 
-def plot_bench(cells: Sequence[CellSummary], *, fig: Figure | None = None, title: str | None = None) -> Figure:
+def plot_bench(cells: Sequence[CellSummary], *, fig: Figure | None = None, title: str | None = None,
+               model_names: Mapping[str, str] | None = None) -> Figure:
     """Steps taken per task, shape and model, ours beside the paper's (see the module docstring).
 
     Args:
@@ -37,14 +38,15 @@ def plot_bench(cells: Sequence[CellSummary], *, fig: Figure | None = None, title
             :func:`pushcontrol.reproduce.summarize` of its records).
         fig: a figure to draw into (it gets one axes per task); default: a new one.
         title: the figure's title (default: the success count over all runs).
+        model_names: legend names of the models (the benchmark passes the paper's,
+            :data:`pushcontrol.reproduce.MODEL_COLUMNS`); default: the registry names.
 
     Returns:
         The figure.
     """
     from matplotlib.figure import Figure
 
-    from pushcontrol.reproduce import MODEL_COLUMNS
-
+    names = dict(model_names or {})
     cells = list(cells)
     tasks = list(dict.fromkeys(c.task for c in cells))
     if fig is None:
@@ -57,7 +59,7 @@ def plot_bench(cells: Sequence[CellSummary], *, fig: Figure | None = None, title
         slot = 0.8 / max(2 * len(models), 1)
         for m, model in enumerate(models):
             colour = _MODEL_COLOURS[m % len(_MODEL_COLOURS)]
-            label = MODEL_COLUMNS.get(model, model)
+            label = names.get(model, model)
             for s, shape in enumerate(shapes):
                 cell = by_key.get((task, shape, model))
                 if cell is None:

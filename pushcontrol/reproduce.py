@@ -374,7 +374,7 @@ def write_results(
     payload = {"config": config.to_dict(), "wall_seconds": wall_seconds, "torch_threads": threads,
                "cells": [_plain(asdict(c)) for c in cells], "runs": [_plain(asdict(r)) for r in records]}
     paths["json"].write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")
-    plot_bench(cells).savefig(paths["figure"], dpi=110)
+    plot_bench(cells, model_names=MODEL_COLUMNS).savefig(paths["figure"], dpi=110)
     return paths
 
 
