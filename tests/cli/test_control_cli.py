@@ -31,8 +31,9 @@ def test_run_prints_progress_a_table_and_the_success_count(tmp_path: Path) -> No
                        r"l= *[\d.]+ cm, planning +\d+ ms \[(\w+)\]$", result.stderr, flags=re.M)
     assert steps and steps[-1][2] == "success" and {run for run, _, _ in steps} == {"1", "2"}
     assert "point error [cm]" in result.stdout and "planning [ms/step]" in result.stdout
-    with Image.open(gif) as image:
-        assert image.n_frames == len(steps) + 2  # one frame per push plus the start of each run
+    moved = sum(outcome not in ("ik_failed", "approach_collision", "obstacle_collision") for _, _, outcome in steps)
+    with Image.open(gif) as image:  # the start of each run, a frame at rest per push, 6 in motion per push made
+        assert image.n_frames == 2 + len(steps) + 6 * moved
     with Image.open(png) as image:
         assert image.format == "PNG"
 
