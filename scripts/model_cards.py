@@ -3,12 +3,14 @@
     python scripts/model_cards.py                       # every zoo checkpoint
     python scripts/model_cards.py checkpoints/deep-U    # any checkpoint folder
 
-Only README.md is written: the weights, config.json, history.csv and loss.png stay as they are.
+Only README.md is written: the weights, config.json, history.csv and loss.png stay as they are. Zoo models
+trained on several datasets (shape-general ones such as pointnet-any) keep their hand-written cards.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 from pushmodels.checkpoint import write_model_card
@@ -18,8 +20,13 @@ from pushmodels.pretrained import ZOO_DIR, list_pretrained
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("folders", nargs="*", type=Path, help="checkpoint folders (default: the zoo's)")
-    folders = parser.parse_args().folders or [Path(r["path"]) for r in list_pretrained(root=ZOO_DIR)]
+    given = parser.parse_args().folders
+    folders = given or [Path(r["path"]) for r in list_pretrained(root=ZOO_DIR)]
     for folder in folders:
+        meta = json.loads((folder / "config.json").read_text(encoding="utf-8"))
+        if not given and "dataset" not in meta:
+            print(f"kept {folder / 'README.md'}: trained on several datasets, its card is written by hand")
+            continue
         print(f"wrote {write_model_card(folder)}")
 
 

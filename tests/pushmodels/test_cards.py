@@ -46,6 +46,9 @@ def test_every_zoo_checkpoint_has_a_card_that_matches_its_config(name: str) -> N
     text = (folder / "README.md").read_text()
     front = _front(text)
     assert front["license"] == "mit" and front["library_name"] == "pushctl" and "robotics" in front["tags"]
+    if "dataset" not in meta:  # trained on many datasets (a shape-general model): its card is written by hand
+        assert front["model-index"][0]["name"] == name and "training_data" in front
+        return
     assert front["training_data"]["sha256"] == meta["dataset"]["sha256"]
     assert front["pushctl"]["weights_sha256"] == hashlib.sha256((folder / "model.safetensors").read_bytes()).hexdigest()
     metrics = {m["type"]: m["value"] for m in front["model-index"][0]["results"][0]["metrics"]}
