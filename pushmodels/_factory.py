@@ -12,9 +12,10 @@ from pushdata.shapes import Shape, get_shape
 from pushmodels._builder import build_model
 from pushmodels._registry import get_model_entry, list_models
 from pushmodels.base import DynamicsModel
-from pushmodels.checkpoint import shapes_match
+from pushmodels.binding import bind_to_shape
+from pushmodels.checkpoint import load_checkpoint, shapes_match
 from pushmodels.errors import CheckpointError
-from pushmodels.pretrained import list_pretrained, load_pretrained
+from pushmodels.pretrained import list_pretrained, load_pretrained, pretrained_path
 
 __all__ = ["create", "describe_models"]
 
@@ -38,8 +39,10 @@ def create(
         name: a name from :func:`pushmodels.list_models` (``"baseline"``, ``"deep"``); unknown names get
             close suggestions.
         shape: a :class:`~pushdata.shapes.Shape`, or anything :func:`pushdata.shapes.get_shape` resolves.
-        pretrained: load the weights of the pretrained zoo model ``"<name>-<shape>"`` (its architecture
-            options come from its checkpoint); ``False`` builds fresh weights and identity normalisation.
+        pretrained: load the weights of the pretrained zoo model ``"<name>-<shape>"``, or bind the
+            shape-general ``"<name>-any"`` (e.g. ``pointnet-any``) to ``shape`` where there is no per-shape one
+            (its architecture options come from its checkpoint); ``False`` builds fresh weights and identity
+            normalisation.
         device: where to put the model (``"cpu"``, ``"cuda"``, ...); default CPU.
         **config: architecture options of a fresh model (e.g. ``hidden=300``); not with ``pretrained``.
 
@@ -57,6 +60,9 @@ def create(
     wanted = shape if isinstance(shape, Shape) else get_shape(shape)
     zoo_name = f"{name}-{wanted.name}"
     available = [r["name"] for r in list_pretrained()]
+    if zoo_name not in available and f"{name}-any" in available:  # one set of weights for every shape
+        general = load_checkpoint(pretrained_path(f"{name}-any"), device=device)
+        return bind_to_shape(general, wanted).model
     if zoo_name not in available:
         for_model = [n for n in available if n.startswith(f"{name}-")]
         raise CheckpointError(f"no pretrained {name!r} model for shape {wanted.name!r} in the zoo (pretrained "

@@ -46,3 +46,17 @@ def test_pretrained_refusals_say_what_to_do() -> None:
     coarse = get_shape("U", n_perimeter=24)  # same name, another perimeter table: the indices p would differ
     with pytest.raises(CheckpointError, match="another geometry or perimeter table"):
         pushmodels.create("deep", coarse, pretrained=True)
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_pretrained_shape_general_model_is_bound_to_the_shape() -> None:
+    from pushmodels.binding import bind_to_shape
+
+    if "pointnet-any" not in {r["name"] for r in pushmodels.list_pretrained()}:
+        pytest.skip("no shape-general model in the zoo")
+    model = pushmodels.create("pointnet", "L", pretrained=True)
+    bound = bind_to_shape(pushmodels.resolve_checkpoint("pointnet-any"), get_shape("L")).model
+    assert model.shape.name == "L" and not model.training
+    state = torch.tensor([[0.5, 0.1, -0.4]], dtype=torch.float32)
+    action = torch.tensor([[5.0, 0.2, 0.06]], dtype=torch.float32)
+    torch.testing.assert_close(model(state, action), bound(state, action), rtol=0, atol=0)
