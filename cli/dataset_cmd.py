@@ -10,6 +10,8 @@ Examples::
     pushctl dataset upgrade old.h5 --out new.h5
     pushctl dataset build --shape U --shape L --trajectories 5000 --shard-size 500 --backend ray --out data/
     pushctl dataset merge data/U --out U_all.h5
+    pushctl dataset build --shape shapes/family --trajectories 20 --out family.h5   # one multi-shape file
+    pushctl dataset merge data/family --multi-shape --out family.h5
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from pushctl._errors import user_errors
 from pushctl._progress import progress_bar
 from pushctl._tables import print_fields
 from pushdata.collect.trajectory import CollectConfig
-from pushdata.errors import ConfigError
+from pushdata.errors import ConfigError, DatasetError
 from pushdata.format.loader import load
 from pushdata.shapes import get_shape
 
@@ -66,8 +68,13 @@ def build_command(
         raise ConfigError(f"--shard-size {shard_size} must be at least 1 (leave it out for one .h5 file).")
     shapes = [get_shape(spec) for spec in _expand_shape_specs(shape)]
     command = "pushctl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else ""
+    multi_file = len(shapes) > 1 and out is not None and out.suffix == ".h5" and shard_size is None
+    if multi_file and out is not None and out.exists() and not overwrite:  # before minutes of collection
+        raise DatasetError(f"{str(out)!r} already exists; choose another --out or pass --overwrite.")
+    parts = out.with_name(f".{out.name}.parts") if multi_file and out is not None else None
     for resolved in shapes:
-        target = _target(out, resolved.name, several=len(shapes) > 1, sharded=shard_size is not None)
+        target = (parts / f"{resolved.name}.h5" if parts is not None
+                  else _target(out, resolved.name, several=len(shapes) > 1, sharded=shard_size is not None))
         failed = 0
         with progress_bar(f"pushing {resolved.name}") as bar:
             def on_start(left: int, target: Path = target) -> None:
@@ -88,6 +95,17 @@ def build_command(
         ds = load(path, validate=False)
         typer.echo(f"wrote {path}: {ds.n_trajectories} trajectories, {ds.n_transitions} transitions, "
                    f"{ds.n_failed} ended early by a simulator failure")
+    if parts is not None and out is not None:  # several shapes into one .h5: one multi-shape file (schema 1.1)
+        import shutil
+
+        from pushdata.format.merge import merge_datasets
+
+        merged = merge_datasets([parts / f"{s.name}.h5" for s in shapes], out, overwrite=overwrite,
+                                multi_shape=True, seed=seed, collect_config=config.to_dict(), command=command)
+        shutil.rmtree(parts)
+        ds = load(merged, validate=False)
+        typer.echo(f"wrote {merged}: {len(ds.shapes)} shapes, {ds.n_trajectories} trajectories, "
+                   f"{ds.n_transitions} transitions (one multi-shape file)")
 
 
 def _expand_shape_specs(specs: list[str]) -> list[str]:
@@ -232,10 +250,13 @@ def merge_command(
     out: Path = typer.Option(..., "--out", "-o", help="The merged .h5 file."),
     overwrite: bool = typer.Option(False, help="Replace an existing output file."),
     allow_incomplete: bool = typer.Option(False, help=_ALLOW_INCOMPLETE_HELP),
+    multi_shape: bool = typer.Option(False, help="Join datasets of different shapes into one multi-shape file "
+                                     "(schema 1.1; a folder stands for its .h5 files)."),
 ) -> None:
     """Join datasets or shards of the same shape, schema and simulator settings into one file."""
     from pushdata.format.merge import merge_datasets
 
-    path = merge_datasets(inputs, out, overwrite=overwrite, allow_incomplete=allow_incomplete)
+    path = merge_datasets(inputs, out, overwrite=overwrite, allow_incomplete=allow_incomplete,
+                          multi_shape=multi_shape)
     ds = load(path)
     typer.echo(f"wrote {path}: {ds.n_trajectories} trajectories, {ds.n_transitions} transitions")

@@ -103,6 +103,10 @@ def model_card(meta: dict[str, Any], *, name: str) -> str:
     Sections the meta lacks (``metrics``, ``dataset``, ``split`` when not written by training) are left out
     of the card rather than invented.
     """
+    if meta.get("shape_general"):  # one model for any shape: its own card
+        from pushmodels.cards_general import shape_general_card
+
+        return shape_general_card(meta, name=name, front_matter=front_matter)
     model = meta.get("model") or {}
     shape = meta.get("shape") or {}
     metrics = meta.get("metrics") or {}

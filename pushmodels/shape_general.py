@@ -142,16 +142,20 @@ def load_shape_set(paths: Sequence[str | Path]) -> ShapeSet:
     parts: dict[str, list[np.ndarray]] = {"shape_index": [], "trajectory": [], "action": [], "delta": []}
     for path in files:
         ds = load(path)
-        if any(s.name == ds.shape.name for s in shapes):
-            raise DatasetError(f"shape {ds.shape.name!r} appears twice (again in {str(path)!r}); give each shape once.")
         t = ds.transitions()
         delta = relative_pose(torch.from_numpy(t.state), torch.from_numpy(t.next_state)).numpy()
-        parts["shape_index"].append(np.full(len(t), len(shapes), dtype=np.int64))
-        parts["trajectory"].append(t.trajectory)
-        parts["action"].append(t.action)
-        parts["delta"].append(delta)
-        shapes.append(ds.shape)
-        sources.append({"path": str(path), "sha256": ds.sha256, "shape": ds.shape.name})
+        row_shape = t.shape_index if t.shape_index is not None else np.zeros(len(t), dtype=np.int64)
+        for k, shape in enumerate(ds.shapes):  # a multi-shape file (schema 1.1) holds several
+            if any(s.name == shape.name for s in shapes):
+                raise DatasetError(f"shape {shape.name!r} appears twice (again in {str(path)!r}); give each shape "
+                                   "once.")
+            rows = row_shape == k
+            parts["shape_index"].append(np.full(int(rows.sum()), len(shapes), dtype=np.int64))
+            parts["trajectory"].append(t.trajectory[rows])
+            parts["action"].append(t.action[rows])
+            parts["delta"].append(delta[rows])
+            shapes.append(shape)
+            sources.append({"path": str(path), "sha256": ds.sha256, "shape": shape.name})
     return ShapeSet(shapes, sources, *(np.concatenate(parts[k]) for k in ("shape_index", "trajectory", "action",
                                                                            "delta")))
 

@@ -69,6 +69,8 @@ class TransitionStream(IterableDataset):
                 out = {"state": torch.from_numpy(batch.state), "action": torch.from_numpy(batch.action),
                        "next_state": torch.from_numpy(batch.next_state),
                        "trajectory": torch.from_numpy(batch.trajectory), "step": torch.from_numpy(batch.step)}
+                if batch.shape_index is not None:  # a multi-shape file (schema 1.1) mixes shapes in a batch
+                    out["shape_index"] = torch.from_numpy(batch.shape_index)
                 if batch.cloud is not None and batch.next_cloud is not None:
                     out["cloud"] = torch.from_numpy(batch.cloud)
                     out["next_cloud"] = torch.from_numpy(batch.next_cloud)

@@ -23,10 +23,15 @@ __all__ = ["DatasetLike", "DatasetFile"]
 
 @runtime_checkable
 class DatasetLike(Protocol):
-    """An opened dataset: metadata in memory, arrays read on demand (world frame, m and rad)."""
+    """An opened dataset: metadata in memory, arrays read on demand (world frame, m and rad).
+
+    ``shape`` is the dataset's shape (the first, for a schema-1.1 file of several); ``shapes`` all of them, and
+    each transition's ``shape_index`` points into it.
+    """
 
     path: Path
     shape: Shape
+    shapes: list[Shape]
     schema_version: str
     sim_config: dict[str, Any]
     collect_config: dict[str, Any]
@@ -84,6 +89,8 @@ class DatasetFile(Protocol):
 
     path: Path
     shape: Shape
+    shapes: list[Shape]
+    trajectory_shape: np.ndarray
     sim_config: dict[str, Any]
     state_offsets: np.ndarray
     status: np.ndarray

@@ -94,12 +94,35 @@ class Dataset:
         self.status = np.array([_text(s) for s in _bounded(f, f"{S.TRAJ_GROUP}/{S.STATUS}")[()]], dtype=object)
         self.trajectory_seed = _bounded(f, f"{S.TRAJ_GROUP}/{S.TRAJ_SEED}")[()]
         self.trajectory_index = _bounded(f, f"{S.TRAJ_GROUP}/{S.TRAJ_INDEX}")[()]
+        self.shapes, self.trajectory_shape = self._read_shapes(f)
         states, actions, clouds = (_bounded(f, name) for name in (S.STATES, S.ACTIONS, S.CLOUDS))
         self.states_shape, self.states_dtype = states.shape, states.dtype
         self.actions_shape, self.actions_dtype = actions.shape, actions.dtype
         self.cloud_shape = clouds.shape
         self.cloud_dtype = clouds.dtype
         self.declared_counts = (int(attrs["n_trajectories"]), int(attrs["n_transitions"]))
+
+    def _read_shapes(self, f: h5py.File) -> tuple[list[Shape], np.ndarray]:
+        """All shapes (schema 1.1 multi-shape files: ``/shapes``) and each trajectory's shape number."""
+        if S.SHAPES_GROUP not in f:
+            return [self.shape], np.zeros(max(len(self.state_offsets) - 1, 0), dtype=np.int64)
+        group = f[S.SHAPES_GROUP]
+        names = sorted(group)
+        if not 1 <= len(names) <= S.MAX_SHAPES or names != [f"{k:04d}" for k in range(len(names))]:
+            raise DatasetError(f"{str(self.path)!r}: /{S.SHAPES_GROUP} must hold groups 0000..{len(names) - 1:04d} "
+                               f"(at most {S.MAX_SHAPES}); rebuild the file.")
+        shapes = [Shape.from_dict(_json_object(group[name].attrs["shape"], f"/shapes/{name} shape", self.path))
+                  for name in names]
+        index = _bounded(f, f"{S.TRAJ_GROUP}/{S.TRAJ_SHAPE}")[()].astype(np.int64)
+        if index.ndim != 1 or (len(index) and (index.min() < 0 or index.max() >= len(shapes))):
+            raise DatasetError(f"{str(self.path)!r}: /{S.TRAJ_GROUP}/{S.TRAJ_SHAPE} must name shapes 0..."
+                               f"{len(shapes) - 1}; rebuild the file.")
+        return shapes, index
+
+    @property
+    def multi_shape(self) -> bool:
+        """True for a schema-1.1 file holding trajectories of several shapes (see :attr:`shapes`)."""
+        return len(self.shapes) > 1
 
     # ------------------------------------------------------------------ arrays, read on first use
     @cached_property
@@ -175,6 +198,8 @@ class Dataset:
             step=step.astype(np.int64),
             cloud=cloud,
             next_cloud=next_cloud,
+            shape_index=self.trajectory_shape[trajectory] if len(self.trajectory_shape) == self.n_trajectories
+            else np.zeros(len(trajectory), dtype=np.int64),
         )
 
     def iter_batches(self, batch_size: int = 4096, *, clouds: bool = False, shuffle: bool = False,
@@ -195,16 +220,23 @@ class Dataset:
 
     def push_points_world(self) -> np.ndarray:
         """World-frame perimeter point ``p^W`` of every transition's action, ``(n_transitions, 2)`` m."""
-        state = self.transitions().state
-        return body_to_world(self.shape.perimeter_points_body[self.actions[:, 0].astype(np.int64)], state)
+        t = self.transitions()
+        p = self.actions[:, 0].astype(np.int64)
+        if not self.multi_shape:
+            return body_to_world(self.shape.perimeter_points_body[p], t.state)
+        points = np.empty((len(p), 2))
+        for k, shape in enumerate(self.shapes):
+            rows = t.shape_index == k
+            points[rows] = body_to_world(shape.perimeter_points_body[p[rows]], t.state[rows])
+        return points
 
     # ------------------------------------------------------------------ views
     def to_pandas(self, *, clouds: bool = False) -> Any:
         """One row per transition, columns named after the paper's symbols.
 
         Columns: ``trajectory, step, x, y, theta, p, phi, l, next_x, next_y, next_theta, p_x_W, p_y_W``
-        (world frame, m and rad; ``p`` int). With ``clouds=True`` also ``cloud`` and ``next_cloud`` holding
-        ``(N, 2)`` arrays.
+        (world frame, m and rad; ``p`` int); a multi-shape file starts with a ``shape`` column (its name). With
+        ``clouds=True`` also ``cloud`` and ``next_cloud`` holding ``(N, 2)`` arrays.
         """
         import pandas as pd
 
@@ -217,6 +249,8 @@ class Dataset:
             "next_x": t.next_state[:, 0], "next_y": t.next_state[:, 1], "next_theta": t.next_state[:, 2],
             "p_x_W": push[:, 0], "p_y_W": push[:, 1],
         })
+        if self.multi_shape and t.shape_index is not None:  # schema 1.1: which shape each row pushes
+            frame.insert(0, "shape", pd.Categorical.from_codes(t.shape_index, [s.name for s in self.shapes]))
         if t.cloud is not None and t.next_cloud is not None:
             frame["cloud"] = list(t.cloud)
             frame["next_cloud"] = list(t.next_cloud)
@@ -239,10 +273,10 @@ class Dataset:
             "schema_version": self.schema_version,
             "created": self.created,
             "package_version": self.package_version,
-            "shape": self.shape.name,
-            "n_perimeter": self.shape.n_perimeter,
-            "reachable_points": int(self.shape.reachable.sum()),
-            "n_cloud": self.shape.n_cloud,
+            **({"shape": f"{len(self.shapes)} shapes: " + ", ".join(s.name for s in self.shapes[:3])
+                + (", ..." if len(self.shapes) > 3 else "")} if self.multi_shape else
+               {"shape": self.shape.name, "n_perimeter": self.shape.n_perimeter,
+                "reachable_points": int(self.shape.reachable.sum()), "n_cloud": self.shape.n_cloud}),
             "trajectories": self.n_trajectories,
             "transitions": self.n_transitions,
             "failed_trajectories": failures,
@@ -255,7 +289,8 @@ class Dataset:
         }
 
     def __repr__(self) -> str:
-        return (f"Dataset({str(self.path)!r}, shape={self.shape.name!r}, trajectories={self.n_trajectories}, "
+        shape = f"shapes={len(self.shapes)}" if self.multi_shape else f"shape={self.shape.name!r}"
+        return (f"Dataset({str(self.path)!r}, {shape}, trajectories={self.n_trajectories}, "
                 f"transitions={self.n_transitions}, schema={self.schema_version})")
 
 

@@ -25,6 +25,7 @@ class TrajectoryRecord:
         status: ``"ok"`` or the failure reason that ended the trajectory early.
         seed: seed of the trajectory's random generator.
         index: index of the trajectory in its build.
+        shape_index: which shape of a multi-shape file it pushes (0 for a file of one shape).
     """
 
     states: np.ndarray
@@ -32,6 +33,7 @@ class TrajectoryRecord:
     status: str
     seed: int
     index: int
+    shape_index: int = 0
 
 
 @dataclass(frozen=True)
@@ -39,7 +41,8 @@ class Transitions:
     """Valid transitions as flat numpy arrays (``N`` rows; world frame, m and rad).
 
     ``state``/``next_state`` ``(N, 3)`` float64, ``action`` ``(N, 3)`` float64 ``[p, phi, l]``,
-    ``trajectory`` and ``step`` ``(N,)`` int64, ``cloud``/``next_cloud`` ``(N, n_cloud, 2)`` float32 or None.
+    ``trajectory`` and ``step`` ``(N,)`` int64, ``cloud``/``next_cloud`` ``(N, n_cloud, 2)`` float32 or None,
+    ``shape_index`` ``(N,)`` int64: the row's shape in the dataset's ``shapes`` (all 0 for one shape).
     """
 
     state: np.ndarray
@@ -49,6 +52,7 @@ class Transitions:
     step: np.ndarray
     cloud: np.ndarray | None = None
     next_cloud: np.ndarray | None = None
+    shape_index: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.state)
@@ -64,6 +68,7 @@ def iter_transition_batches(ds: Any, batch_size: int, clouds: bool,
         yield Transitions(
             t.state[rows], t.action[rows], t.next_state[rows], t.trajectory[rows], t.step[rows],
             None if t.cloud is None else t.cloud[rows], None if t.next_cloud is None else t.next_cloud[rows],
+            None if t.shape_index is None else t.shape_index[rows],
         )
     ds.__dict__.pop("states", None)  # drop this shard's arrays before the next shard is read
     ds.__dict__.pop("actions", None)
@@ -77,4 +82,4 @@ def concat_transitions(parts: Sequence[Transitions]) -> Transitions:
         return None if any(a is None for a in arrays) else np.concatenate(arrays)
 
     return Transitions(cat("state"), cat("action"), cat("next_state"), cat("trajectory"), cat("step"),
-                       cat("cloud"), cat("next_cloud"))
+                       cat("cloud"), cat("next_cloud"), cat("shape_index"))

@@ -33,6 +33,10 @@ from __future__ import annotations
 __all__ = [
     "FORMAT_NAME",
     "SCHEMA_VERSION",
+    "SINGLE_SHAPE_VERSION",
+    "SHAPES_GROUP",
+    "TRAJ_SHAPE",
+    "MAX_SHAPES",
     "STATUS_OK",
     "FAILURE_REASONS",
     "STATUS_VALUES",
@@ -48,7 +52,19 @@ __all__ = [
 ]
 
 FORMAT_NAME = "pushdata"
-SCHEMA_VERSION = "1.0.0"
+SCHEMA_VERSION = "1.1.0"
+"""The newest schema this package reads and writes. 1.1 adds multi-shape files (``/shapes``,
+``/trajectories/shape_index``); files of one shape are still written as :data:`SINGLE_SHAPE_VERSION`, so
+readers of 1.0 keep reading them."""
+SINGLE_SHAPE_VERSION = "1.0.0"
+"""The schema version written for files of one shape (their layout did not change in 1.1)."""
+SHAPES_GROUP = "shapes"
+"""1.1, multi-shape files: ``/shapes/<k>`` (``k`` zero-padded to 4 digits) holds shape ``k``'s tables, like
+``/shape``, with its ``Shape.to_dict()`` JSON as the ``shape`` attribute; ``/shape`` holds shape 0."""
+TRAJ_SHAPE = "shape_index"
+"""1.1, multi-shape files: ``/trajectories/shape_index`` ``(n_traj,)`` int32, the shape of each trajectory."""
+MAX_SHAPES = 100_000
+"""Most shapes one file may hold."""
 STATUS_OK = "ok"
 FAILURE_REASONS = ("off_table", "out_of_workspace", "tipped", "ik_failed", "approach_collision", "obstacle_collision")
 """Why a trajectory ended early (the ``reason`` of :class:`~pushdata.errors.SimulationError`)."""

@@ -46,7 +46,7 @@ def records_of(ds: Dataset) -> list[TrajectoryRecord]:
     """The trajectories of an opened dataset as writer records."""
     return [
         TrajectoryRecord(*ds.trajectory(k), str(ds.status[k]), int(ds.trajectory_seed[k]),
-                         int(ds.trajectory_index[k]))
+                         int(ds.trajectory_index[k]), int(ds.trajectory_shape[k]))
         for k in range(ds.n_trajectories)
     ]
 
@@ -92,10 +92,11 @@ class ShardedDataset:
                 if self.manifest is not None else index_problems(self.shards))
         first = self.shards[0]
         for ds in self.shards[1:]:
-            if ds.shape != first.shape or ds.schema_version != first.schema_version:
+            if ds.shapes != first.shapes or ds.schema_version != first.schema_version:
                 raise DatasetError(f"{str(ds.path)!r} does not match {str(first.path)!r} (shape or schema); "
                                    "a folder must hold shards of one shape.")
         self.shape: Shape = first.shape
+        self.shapes: list[Shape] = first.shapes
         self.schema_version: str = first.schema_version
         self.sim_config: dict[str, Any] = first.sim_config
         self.collect_config: dict[str, Any] = first.collect_config

@@ -6,6 +6,8 @@ file is valid. ``pushctl dataset validate FILE`` prints the list.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from pushdata.errors import DatasetError, PushctlError
@@ -72,17 +74,33 @@ def _structure_problems(ds: DatasetFile) -> list[str]:
 
 def _metadata_problems(ds: DatasetFile) -> list[str]:
     out = []
-    stored_name = getattr(ds, "attrs", {}).get("shape_name", ds.shape.name)
-    if stored_name != ds.shape.name:
-        out.append(f"the shape_name attribute {stored_name!r} differs from the shape's name {ds.shape.name!r}")
-    reserved = builtin_mismatch(ds.shape)
-    if reserved:
-        out.append(reserved)
+    shapes = _shapes(ds)
+    expected_name = ds.shape.name if len(shapes) == 1 else f"{len(shapes)} shapes"
+    stored_name = getattr(ds, "attrs", {}).get("shape_name", expected_name)
+    if stored_name != expected_name:
+        out.append(f"the shape_name attribute {stored_name!r} differs from the shape's name {expected_name!r}")
+    for shape in shapes:
+        reserved = builtin_mismatch(shape)
+        if reserved:
+            out.append(reserved)
     try:
         SimConfig.from_dict(ds.sim_config)
     except PushctlError as exc:
         out.append(f"the sim_config attribute is not a simulator configuration ({exc})")
     return out
+
+
+def _shapes(ds: DatasetFile) -> list[Any]:
+    """The file's shapes (schema 1.1 files may hold several; older ones one)."""
+    return list(getattr(ds, "shapes", None) or [ds.shape])
+
+
+def _per_row_shape(ds: DatasetFile, *, states: bool) -> np.ndarray:
+    """The shape number of every state (``states``) or every action, from the trajectories' shapes."""
+    offsets = np.asarray(ds.state_offsets, dtype=np.int64)
+    lengths = np.diff(offsets) - (0 if states else 1)
+    per_trajectory = np.asarray(getattr(ds, "trajectory_shape", np.zeros(len(lengths))), dtype=np.int64)
+    return np.repeat(per_trajectory, lengths)
 
 
 def _bounds(ds: DatasetFile) -> ActionBounds:
@@ -125,13 +143,18 @@ def _value_problems(ds: DatasetFile) -> list[str]:
     if ((theta <= -np.pi - 1e-9) | (theta > np.pi + 1e-9)).any():
         out.append("/states theta must be wrapped to (-pi, pi]")
     p, phi, length = actions[:, 0], actions[:, 1], actions[:, 2]
-    n_p = ds.shape.n_perimeter
+    shapes, row_shape = _shapes(ds), _per_row_shape(ds, states=False)
     if (p != np.round(p)).any():
         out.append("/actions p must be integer-valued")
-    elif ((p < 0) | (p >= n_p)).any():
-        out.append(f"/actions p must lie in [0, {n_p - 1}], found {p.min():.0f}..{p.max():.0f}")
-    elif not ds.shape.reachable[p.astype(np.int64)].all():
-        out.append("/actions use perimeter points marked unreachable")
+    for k, shape in enumerate(shapes):
+        p_k = p[row_shape == k] if len(shapes) > 1 else p
+        n_p, which = shape.n_perimeter, f" of shape {shape.name!r}" if len(shapes) > 1 else ""
+        if (p_k != np.round(p_k)).any() or not len(p_k):
+            continue
+        if ((p_k < 0) | (p_k >= n_p)).any():
+            out.append(f"/actions p{which} must lie in [0, {n_p - 1}], found {p_k.min():.0f}..{p_k.max():.0f}")
+        elif not shape.reachable[p_k.astype(np.int64)].all():
+            out.append(f"/actions{which} use perimeter points marked unreachable")
     bounds = _bounds(ds)
     max_phi, max_l, min_l = bounds.max_phi, bounds.max_push_length, bounds.min_push_length
     if (np.abs(phi) > max_phi + 1e-9).any():
@@ -151,7 +174,14 @@ def _cloud_problems(ds: DatasetFile) -> list[str]:
         return [str(exc)]
     if not np.isfinite(stored).all():
         return ["/clouds holds NaN or infinite values"]
-    expected = clouds_world(ds.shape.cloud_body, ds.states)
+    shapes = _shapes(ds)
+    if len(shapes) == 1:
+        expected = clouds_world(ds.shape.cloud_body, ds.states)
+    else:
+        expected = np.empty(stored.shape)
+        row_shape = _per_row_shape(ds, states=True)
+        for k, shape in enumerate(shapes):
+            expected[row_shape == k] = clouds_world(shape.cloud_body, ds.states[row_shape == k])
     error = float(np.abs(stored - expected).max()) if len(stored) else 0.0
     if error > CLOUD_TOLERANCE_M:
         return [f"/clouds disagree with /states by up to {error:.3g} m (tolerance {CLOUD_TOLERANCE_M} m)"]

@@ -29,7 +29,7 @@ __all__ = ["write_dataset", "make_readable"]
 
 def write_dataset(
     path: str | Path,
-    shape: Shape,
+    shape: Shape | Sequence[Shape],
     trajectories: Sequence[TrajectoryRecord],
     *,
     seed: int,
@@ -42,7 +42,8 @@ def write_dataset(
 
     Args:
         path: target ``.h5`` path; its folder is created if needed.
-        shape: the pushed shape (its tables are stored in ``/shape``).
+        shape: the pushed shape (its tables are stored in ``/shape``), or several shapes for a multi-shape file
+            (schema 1.1: ``/shapes/<k>``; each record's ``shape_index`` says which it pushes).
         trajectories: the records, in build order.
         seed: the build's seed.
         sim_config: ``SimConfig.to_dict()`` of the simulator that made the data.
@@ -53,18 +54,23 @@ def write_dataset(
     Returns:
         The path written.
     """
+    shapes = _check_shapes(shape, trajectories)
     path = _check_target(Path(path), overwrite)
     states, actions, offsets = _concatenate(trajectories)
-    attrs = _root_attrs(shape, seed=seed, sim_config=sim_config, collect_config=collect_config, command=command,
+    attrs = _root_attrs(shapes[0], seed=seed, sim_config=sim_config, collect_config=collect_config, command=command,
                         n_trajectories=len(trajectories), n_transitions=len(actions))
+    if len(shapes) > 1:
+        attrs.update(schema_version=S.SCHEMA_VERSION, shape_name=f"{len(shapes)} shapes")
 
     def fill(f: h5py.File) -> None:
         f.attrs.update(attrs)
-        _write_shape(f, shape)
+        _write_shape(f, shapes[0])
+        if len(shapes) > 1:
+            _write_shapes(f, shapes, trajectories)
         _write_trajectory_table(f, trajectories, offsets)
         _write_chunked(f, S.STATES, states)
         _write_chunked(f, S.ACTIONS, actions)
-        _write_chunked(f, S.CLOUDS, clouds_world(shape.cloud_body, states).astype(np.float32))
+        _write_chunked(f, S.CLOUDS, _clouds(shapes, trajectories, offsets, states))
 
     _write_atomically(path, fill)
     return path
@@ -85,7 +91,7 @@ def _root_attrs(shape: Shape, *, seed: int, sim_config: dict[str, Any], collect_
     """The root attributes (:data:`pushdata.format.schema.ROOT_ATTRS`), in their order."""
     return {
         "format": S.FORMAT_NAME,
-        "schema_version": S.SCHEMA_VERSION,
+        "schema_version": S.SINGLE_SHAPE_VERSION,
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "package_version": __version__,
         "seed": int(seed),
@@ -99,9 +105,47 @@ def _root_attrs(shape: Shape, *, seed: int, sim_config: dict[str, Any], collect_
     }
 
 
+def _check_shapes(shape: Shape | Sequence[Shape], trajectories: Sequence[TrajectoryRecord]) -> list[Shape]:
+    """The file's shapes; every record's ``shape_index`` must name one, and a multi-shape file's clouds agree."""
+    shapes = [shape] if isinstance(shape, Shape) else list(shape)
+    if not shapes or len(shapes) > S.MAX_SHAPES:
+        raise DatasetError(f"a dataset holds 1 to {S.MAX_SHAPES} shapes, got {len(shapes)}.")
+    if len({s.name for s in shapes}) != len(shapes):
+        raise DatasetError("the shapes of a multi-shape dataset need distinct names.")
+    if len({s.n_cloud for s in shapes}) != 1:
+        raise DatasetError("the shapes of a multi-shape dataset need clouds of one size (n_cloud).")
+    bad = sorted({t.shape_index for t in trajectories if not 0 <= t.shape_index < len(shapes)})
+    if bad:
+        raise DatasetError(f"trajectories name shapes {bad[:3]} but the dataset holds {len(shapes)}.")
+    return shapes
+
+
+def _clouds(shapes: Sequence[Shape], trajectories: Sequence[TrajectoryRecord], offsets: np.ndarray,
+            states: np.ndarray) -> np.ndarray:
+    """World-frame clouds of every state, each of its trajectory's shape, float32."""
+    if len(shapes) == 1:
+        return clouds_world(shapes[0].cloud_body, states).astype(np.float32)
+    out = np.empty((len(states), shapes[0].n_cloud, 2), dtype=np.float32)
+    for k, record in enumerate(trajectories):
+        lo, hi = int(offsets[k]), int(offsets[k + 1])
+        out[lo:hi] = clouds_world(shapes[record.shape_index].cloud_body, states[lo:hi])
+    return out
+
+
+def _write_shapes(f: h5py.File, shapes: Sequence[Shape], trajectories: Sequence[TrajectoryRecord]) -> None:
+    """Schema 1.1: ``/shapes/<k>`` per shape and ``/trajectories/shape_index`` (written with the table)."""
+    group = f.create_group(S.SHAPES_GROUP)
+    for k, shape in enumerate(shapes):
+        _fill_shape_group(group.create_group(f"{k:04d}"), shape)
+        group[f"{k:04d}"].attrs["shape"] = json.dumps(shape.to_dict())
+
+
 def _write_shape(f: h5py.File, shape: Shape) -> None:
     """``/shape``: the polygon and the tables derived from it, with the physical constants as attributes."""
-    group = f.create_group(S.SHAPE_GROUP)
+    _fill_shape_group(f.create_group(S.SHAPE_GROUP), shape)
+
+
+def _fill_shape_group(group: h5py.Group, shape: Shape) -> None:
     group.attrs.update({"thickness": shape.thickness, "mass": shape.mass, "friction": shape.friction})
     group["polygon_body"] = shape.polygon_body
     group["perimeter_points_body"] = shape.perimeter_points_body
@@ -117,6 +161,8 @@ def _write_trajectory_table(f: h5py.File, trajectories: Sequence[TrajectoryRecor
     traj[S.STATUS] = np.array([t.status for t in trajectories], dtype=S.STATUS_DTYPE)
     traj[S.TRAJ_SEED] = np.array([t.seed for t in trajectories], dtype=np.uint64)
     traj[S.TRAJ_INDEX] = np.array([t.index for t in trajectories], dtype=np.int64)
+    if f.attrs.get("schema_version") != S.SINGLE_SHAPE_VERSION:
+        traj[S.TRAJ_SHAPE] = np.array([t.shape_index for t in trajectories], dtype=np.int32)
 
 
 def _write_atomically(path: Path, fill: Callable[[h5py.File], None]) -> None:

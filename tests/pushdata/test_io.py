@@ -45,7 +45,7 @@ def test_round_trip_is_exact(tmp_path: Path) -> None:
     records = _records()
     ds = load(_write(tmp_path / "d.h5", records))
     assert ds.n_trajectories == 6 and ds.n_transitions == sum(len(r.actions) for r in records)
-    assert ds.shape == SHAPE and ds.seed == 3 and ds.schema_version == S.SCHEMA_VERSION
+    assert ds.shape == SHAPE and ds.seed == 3 and ds.schema_version == S.SINGLE_SHAPE_VERSION
     for k, record in enumerate(records):
         states, actions = ds.trajectory(k)
         np.testing.assert_array_equal(states, record.states)

@@ -49,7 +49,12 @@ def test_every_zoo_checkpoint_has_a_card_that_matches_its_config(name: str) -> N
     if "dataset" not in meta:  # trained on many datasets (a shape-general model): its card is written by hand
         assert front["model-index"][0]["name"] == name and "training_data" in front
         return
-    assert front["training_data"]["sha256"] == meta["dataset"]["sha256"]
+    if meta.get("shape_general"):  # trained on many files: one digest over theirs
+        from pushmodels.cards_general import _datasets_digest
+
+        assert front["training_data"]["files_sha256"] == _datasets_digest(meta["datasets"])
+    else:
+        assert front["training_data"]["sha256"] == meta["dataset"]["sha256"]
     assert front["pushctl"]["weights_sha256"] == hashlib.sha256((folder / "model.safetensors").read_bytes()).hexdigest()
     metrics = {m["type"]: m["value"] for m in front["model-index"][0]["results"][0]["metrics"]}
     assert metrics["mean_point_error_mm"] == pytest.approx(meta["metrics"]["best_val_loss_m"] * 1e3, abs=1e-3)
