@@ -12,6 +12,7 @@ from shapely.geometry import Polygon
 
 from pushcontrol import CostWeights, Obstacle, Task, TaskError, get_task, pose_distance
 from pushcontrol.analytic import KinematicPushModel
+from pushcontrol.navigation import NavigationConfig
 from pushcontrol.run import (
     RUN_REASONS,
     RunConfig,
@@ -77,9 +78,9 @@ BLOCKED = Task("blocked", start=(0.55, -0.15, 0.0), goal=(0.55, 0.2, 0.0), max_s
 @pytest.mark.slow
 @pytest.mark.parametrize("physical", [True, False])
 def test_touching_an_obstacle_ends_the_run(sim_u: PushSim, physical: bool) -> None:
-    """With the obstacle terms switched off, the planner pushes straight into the box."""
+    """With the obstacle terms (and the obstacle field) switched off, the planner pushes straight into the box."""
     blind = dataclasses.replace(FAST, weights=CostWeights(collision=0.0, penetration=0.0),
-                                physical_obstacles=physical)
+                                physical_obstacles=physical, navigation=NavigationConfig(field=None))
     result = run_task(BLOCKED, KinematicPushModel(sim_u.shape), sim_u, blind)
     assert result.reason == "collision" and not result.success and result.collisions == 1
     assert result.steps < BLOCKED.max_steps
