@@ -64,9 +64,10 @@ class FieldConfig:
     Args:
         resolution: cell side (m) of the position grid.
         headings: number of discrete headings over a full turn (>= 4).
-        margin: the boxes are grown by this much (m) before the footprint is tested against them; the
-            planner's own margin (``CostWeights.obstacle_margin``) is a good value, so that the way the field
-            shows stays clear of the planner's penalty.
+        margin: the boxes are grown by this much (m) before the footprint is tested against them. 3 cm by
+            default, a little inside the planner's own 4 cm (``CostWeights.obstacle_margin`` of the run): with
+            4 cm the way round the obstacle task's box took the wide M 13.6 pushes instead of 10.6 (baseline
+            model), with 3 cm 11.4; the planner's penetration cost still keeps the object off the boxes.
         workspace_margin: the centre must stay this far (m) inside the workspace: pushes land 1-2 cm off the
             model's prediction, and a centre outside the workspace ends the run.
         turn_radius: cost (m) of turning by one radian; ``None``: the shape's mean cloud-point radius.
@@ -74,7 +75,7 @@ class FieldConfig:
 
     resolution: float = 0.005
     headings: int = 24
-    margin: float = 0.04
+    margin: float = 0.03
     workspace_margin: float = 0.04
     turn_radius: float | None = None
 

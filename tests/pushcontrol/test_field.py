@@ -42,7 +42,7 @@ def test_free_space_distance_is_the_straight_line_and_has_no_detour() -> None:
 
 def test_around_a_wall_is_longer_than_straight(wall_field: CostToGo) -> None:
     value = wall_field.value((0.45, -0.22, 0.0))
-    # the way round the wall's +x end (centres beyond x = 0.60 + half the U + the 4 cm margin) is far longer
+    # the way round the wall's +x end (centres beyond x = 0.60 + half the U + the 3 cm margin) is far longer
     assert value > 0.44 + 0.3
     assert float(wall_field.detour_torch(torch.tensor([[0.45, -0.22, 0.0]]))[0]) > 0.3
     # on the far side of the wall's end nothing is in the way any more
@@ -54,7 +54,7 @@ def test_the_path_keeps_the_footprint_off_the_wall(wall_field: CostToGo) -> None
     shape = get_shape("U")
     path = wall_field.path((0.45, -0.22, 0.0))
     assert len(path) > 10 and np.allclose(path[-1], (0.45, 0.22, 0.0))
-    wall = WALL.inflated(0.03).footprint()
+    wall = WALL.inflated(0.02).footprint()
     for pose in path[:-1]:
         assert not Polygon(body_to_world(shape.polygon_body, pose)).intersects(wall)
     assert path[:, 0].max() > 0.68  # round the +x end
