@@ -65,7 +65,7 @@ def _check_range(option: str, value: float | None, low: float, high: float, unit
 
 
 def _run_config(strategy: str, samples: int | None, horizon: int | None, lambda_: float | None, device: str,
-                start_noise: float = 0.0, angle_noise: float = 0.0) -> RunConfig:
+                start_noise: float = 0.0, angle_noise: float = 0.0, tabulate: bool = False) -> RunConfig:
     """The library's defaults (:func:`pushcontrol.run.default_mppi_config`) with the options given."""
     from pushcontrol.run import RunConfig, default_mppi_config
 
@@ -76,7 +76,7 @@ def _run_config(strategy: str, samples: int | None, horizon: int | None, lambda_
     given = {"num_samples": samples, "horizon": horizon, "lambda_": lambda_}
     mppi = default_mppi_config(discrete_strategy=strategy, device=device,
                                **{k: v for k, v in given.items() if v is not None})
-    return RunConfig(mppi=mppi, start_noise=(start_noise, angle_noise))
+    return RunConfig(mppi=mppi, start_noise=(start_noise, angle_noise), tabulate=tabulate)
 
 
 @app.command("tasks")
@@ -118,6 +118,8 @@ def run_command(
     plot: Path = typer.Option(None, help="Write a top-down plot of the runs (.png, .pdf or .svg)."),
     device: str = typer.Option("cpu", help="torch device for the model and MPPI, e.g. cpu or cuda."),
     threads: int = typer.Option(1, help="torch CPU threads for planning."),
+    tabulate: bool = typer.Option(False, help="Plan with an invariant model's (geo, pointnet) displacements "
+                                  "tabulated over the action space: several times faster."),
     as_json: bool = typer.Option(False, "--json", help="Print the run results as JSON instead of the table."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress line per step."),
 ) -> None:
@@ -137,7 +139,7 @@ def run_command(
                           f"{', '.join(list_shapes())}); train one with `pushctl zoo train --model {model} "
                           "--dataset <a dataset of this shape>` and pass its folder with --checkpoint.")
     _set_threads(threads)
-    config = _run_config(strategy, samples, horizon, lambda_, device, start_noise, angle_noise)
+    config = _run_config(strategy, samples, horizon, lambda_, device, start_noise, angle_noise, tabulate)
     camera = CameraConfig(fps=fps, frames_per_push=frames_per_push)
 
     def on_step(index: int, event: StepEvent) -> None:
@@ -182,6 +184,8 @@ def bench_command(
     lambda_: float = typer.Option(None, "--lambda", help="MPPI temperature lambda, cost units (default 0.01)."),
     device: str = typer.Option("cpu", help="torch device, e.g. cpu or cuda."),
     threads: int = typer.Option(1, help="torch CPU threads for planning."),
+    tabulate: bool = typer.Option(False, help="Plan with an invariant model's (geo, pointnet) displacements "
+                                  "tabulated over the action space: several times faster."),
     out: Path = typer.Option(Path("results"), "--out", "-o", help="Folder for reproduce.md / .csv / .json / .png."),
     overwrite: bool = typer.Option(False, help="Replace the results of an earlier benchmark in --out."),
 ) -> None:
@@ -193,7 +197,7 @@ def bench_command(
     _check_range("--runs", runs, 1, MAX_RUNS)
     _set_threads(threads)
     config = ReproduceConfig(tasks=_split(tasks), shapes=_split(shapes), models=_split(models), runs=runs, seed=seed,
-                             run=_run_config(strategy, samples, horizon, lambda_, device))
+                             run=_run_config(strategy, samples, horizon, lambda_, device, tabulate=tabulate))
     total = len(config.tasks) * len(config.shapes) * len(config.models) * config.runs
     with progress_bar("closed-loop runs") as bar:  # shown with the first finished run, after the grid was checked
         def on_run(record: RunRecord) -> None:
@@ -220,9 +224,12 @@ def scenes_command(
     shapes: str = typer.Option("U,L,M", help="Comma-separated shapes (zoo models <model>-<shape> must exist)."),
     models: str = typer.Option("deep", help="Comma-separated zoo architectures."),
     threads: int = typer.Option(1, help="torch CPU threads for planning."),
+    tabulate: bool = typer.Option(False, help="Plan with an invariant model's (geo, pointnet) displacements "
+                                  "tabulated over the action space: several times faster."),
     out: Path = typer.Option(Path("results/scenes"), "--out", "-o", help="Folder for scenes.md/.csv/.json/.png."),
 ) -> None:
     """Benchmark on seeded random scenes: success, steps and planning time per shape and model, and a figure."""
+    from pushcontrol.run import RunConfig
     from pushcontrol.scenes import run_scenes, summarize_scenes, write_scene_results
 
     check_seed(scene_seed)
@@ -237,7 +244,8 @@ def scenes_command(
             outcome = f"{record.steps} steps" if record.success else record.reason
             bar.advance(info=f"{record.model}-{record.shape} scene {record.scene}: {outcome}")
 
-        records, kept = run_scenes(shape_names, model_names, scenes, scene_seed, progress=on_run)
+        run = RunConfig(tabulate=True) if tabulate else None
+        records, kept = run_scenes(shape_names, model_names, scenes, scene_seed, run=run, progress=on_run)
     header = f"`pushctl control scenes --scenes {scenes} --scene-seed {scene_seed} --shapes {shapes} --models {models}`"
     paths = write_scene_results(records, kept, out, header=header)
     rows = [(r["shape"], r["model"], f"{r['successes']}/{r['runs']}", r["mean_steps"], r["mean_planning_ms"],

@@ -115,6 +115,9 @@ class RunConfig:
             current pose (cost units: metres of goal distance).
         navigation: the obstacle field, the recovery from stalls and the null-push rules
             (:mod:`pushcontrol.navigation`); the field is built only for tasks with obstacles.
+        tabulate: for an SE(2)-invariant model (``geo``, ``pointnet``), plan with its displacements tabulated
+            over the planner's action bounds (:class:`pushmodels.tabulated.TabulatedDisplacement`, built once
+            per run, about a second): several times faster planning, within 0.01 mm mean interpolation error.
     """
 
     mppi: MPPIConfig = field(default_factory=default_mppi_config)
@@ -127,6 +130,7 @@ class RunConfig:
     start_noise: tuple[float, float] = (0.0, 0.0)
     refusal_penalty: float = 10.0
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
+    tabulate: bool = False
 
     def __post_init__(self) -> None:
         noise = tuple(float(v) for v in np.asarray(self.start_noise, dtype=float).reshape(-1))
@@ -145,7 +149,7 @@ class RunConfig:
                 "max_push_length": self.max_push_length, "stop_on_collision": self.stop_on_collision,
                 "physical_obstacles": self.physical_obstacles, "obstacle_height": self.obstacle_height,
                 "start_noise": list(self.start_noise), "refusal_penalty": self.refusal_penalty,
-                "navigation": self.navigation.to_dict()}
+                "navigation": self.navigation.to_dict(), "tabulate": self.tabulate}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> RunConfig:
@@ -287,8 +291,11 @@ def run_task(
     cost = PlannerCost(task_cost, cost_field, min_push_length=nav.min_push_length,
                        short_push_penalty=nav.short_push_penalty, workspace=workspace, reach=reach,
                        reach_penalty=nav.reach_penalty, standoff=sim.config.standoff + float(shape.pusher_radius))
+    bounds = _planner_bounds(sim.action_bounds, config)
+    if config.tabulate:
+        model = _tabulated(model, bounds)
     mppi_policy = MPPIPolicy(model, task, shape, mppi=config.mppi, weights=config.weights,
-                             bounds=_planner_bounds(sim.action_bounds, config), workspace=workspace,
+                             bounds=bounds, workspace=workspace,
                              refusal_penalty=config.refusal_penalty, cost=cost)
     policy: Policy = mppi_policy if cost_field is None else ProgressRecovery(mppi_policy, cost, cost_field, shape, nav)
     wrapped = NullPushes(closed_loop_env(env, stop_on_collision=config.stop_on_collision),
@@ -375,6 +382,14 @@ def _check_model_shape(model: Any, shape: Any) -> None:
     model_shape = getattr(model, "shape", None)
     if model_shape is not None and not model_shape.same_geometry(shape):
         raise TaskError(f"the model was built for shape {model_shape.name!r}, the simulator pushes {shape.name!r}.")
+
+
+def _tabulated(model: Any, bounds: ActionBounds) -> Any:
+    """``model``'s displacements tabulated over the planner's bounds (refused for a model that is not invariant)."""
+    from pushmodels.tabulated import TabulatedDisplacement
+
+    return TabulatedDisplacement(model, max_phi=bounds.max_phi, min_push_length=bounds.min_push_length,
+                                 max_push_length=bounds.max_push_length)
 
 
 def _planner_bounds(sim_bounds: ActionBounds, config: RunConfig) -> ActionBounds:

@@ -172,6 +172,17 @@ def timing(args: argparse.Namespace) -> None:
     else:
         print(f"{'task':<10} {'ours round':>11} {'ours categ.':>12} {'pytorch_mppi':>13} {'model x T':>10} "
               f"{'cost x T':>9}")
+    table = None
+    if invariant:
+        from pushmodels.tabulated import TabulatedDisplacement
+
+        started = time.perf_counter()
+        table = TabulatedDisplacement(model, max_phi=math.pi / 2, min_push_length=0.0, max_push_length=0.1)
+        error = table.max_error()
+        print(f"tabulated: {table.n_points} x {table.n_phi} x {table.n_l} pushes in "
+              f"{time.perf_counter() - started:.2f} s; interpolation error against the network on 20,000 random "
+              f"pushes: mean {error['mean_point_error_m'] * 1e3:.4f} mm, max {error['max_point_error_m'] * 1e3:.3f} mm "
+              "of cloud-point error")
     rows = torch.tensor(get_task("forward").start).expand(K, 3).contiguous()
     push = torch.tensor([[float(shape.reachable_indices[0]), 0.0, 0.05]]).expand(K, 3).contiguous()
     pushes = push.repeat(T, 1)
@@ -185,6 +196,10 @@ def timing(args: argparse.Namespace) -> None:
                           "model": lambda: model(rows, push), "cost": lambda c=cost: c(rows, push, 0)}
             if invariant:
                 contenders["round_seq"] = ours(model, cost, space, "round", state, invariant=False)
+                contenders["round_tab"] = ours(table, cost, space, "round", state)
+                tabulated_theirs = theirs(table, cost, space, state)
+                if tabulated_theirs is not None:
+                    contenders["pytorch_mppi_tab"] = tabulated_theirs
                 contenders["batch"] = lambda: [model.displacement(part)  # type: ignore[attr-defined]
                                                for part in torch.split(pushes, _CPU_DISPLACEMENT_ROWS)]
             other = theirs(model, cost, space, state)
@@ -196,6 +211,11 @@ def timing(args: argparse.Namespace) -> None:
             ratio = f"{best['pytorch_mppi'] / best['round']:6.2f}" if other is not None else f"{'n/a':>6}"
             print(f"{task_name:<10} {best['round']:11.1f} {best['categorical']:12.1f} {best['round_seq']:11.1f} "
                   f"{other_text} {ratio} {best['batch']:12.1f} {T * best['model']:10.1f} {T * best['cost']:9.1f}")
+            if other is not None:
+                print(f"{'':<10} tabulated: ours round {best['round_tab']:.1f} ms, pytorch_mppi on the same table "
+                      f"{best.get('pytorch_mppi_tab', float('nan')):.1f} ms; pytorch_mppi (network) / ours "
+                      f"(table) = {best['pytorch_mppi'] / best['round_tab']:.2f}, pytorch_mppi (table) / ours "
+                      f"(table) = {best.get('pytorch_mppi_tab', float('nan')) / best['round_tab']:.2f}")
         else:
             print(f"{task_name:<10} {best['round']:11.1f} {best['categorical']:12.1f} {other_text} "
                   f"{T * best['model']:10.1f} {T * best['cost']:9.1f}")
