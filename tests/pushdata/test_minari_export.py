@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from pushdata.errors import DatasetError, MissingDependencyError
-from pushdata.format.loader import load
 from pushdata.format.reader import Dataset
 from pushdata.planar import mean_point_distance
 
@@ -30,7 +29,7 @@ def minari_root(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 
 
 def test_round_trip_gives_every_trajectory_as_an_episode(small_dataset_path: Path, minari_root: Path) -> None:
-    ds = load(small_dataset_path)
+    ds = Dataset(small_dataset_path)
     written = export_minari(small_dataset_path, DATASET_ID)
     assert written == minari_root / DATASET_ID and minari_dataset_root() == minari_root
     exported = minari.load_dataset(DATASET_ID)
