@@ -6,6 +6,7 @@ and angle wrapping are :mod:`pushdata.planar`'s.
 
 from __future__ import annotations
 
+import mapbox_earcut
 import numpy as np
 
 __all__ = [
@@ -15,6 +16,7 @@ __all__ = [
     "triangulate",
     "convex_decomposition",
     "is_convex",
+    "LEGACY_MAX_VERTICES",
 ]
 
 
@@ -48,8 +50,20 @@ def _point_in_triangle(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarra
     return _cross(a, b, p) >= -1e-15 and _cross(b, c, p) >= -1e-15 and _cross(c, a, p) >= -1e-15
 
 
+LEGACY_MAX_VERTICES = 64
+"""Polygons with at most this many vertices keep the original ear clipping and pairwise merge.
+
+They are fast enough there (about 0.14 s at 64 vertices, 17 ms for M) and give the convex pieces every
+dataset so far was simulated with, so U, L, M and the generated shapes (the cam family has 48 vertices) keep
+bit-identical simulator outcomes. Longer outlines use mapbox-earcut and the adjacency-based merge
+(milliseconds at 200 vertices instead of seconds); their pieces differ.
+"""
+
+
 def triangulate(vertices: np.ndarray) -> list[tuple[int, int, int]]:
-    """Ear-clipping triangulation of a simple polygon.
+    """Triangulate a simple polygon (mapbox-earcut; the original ear clipping up to ``LEGACY_MAX_VERTICES``).
+
+    Degenerate (zero-area) triangles from collinear vertices are left out.
 
     Args:
         vertices: ``(V, 2)`` polygon, any orientation, without a repeated closing vertex.
@@ -57,6 +71,27 @@ def triangulate(vertices: np.ndarray) -> list[tuple[int, int, int]]:
     Returns:
         Counter-clockwise index triples into ``vertices``.
     """
+    if len(vertices) <= LEGACY_MAX_VERTICES:
+        return _ear_clip(vertices)
+    return _earcut(vertices)
+
+
+def _earcut(vertices: np.ndarray) -> list[tuple[int, int, int]]:
+    v = np.array(vertices, dtype=np.float64, order="C")  # a writeable contiguous copy (earcut needs one)
+    flat = mapbox_earcut.triangulate_float64(v, np.array([len(v)], dtype=np.uint32))
+    tris = np.asarray(flat, dtype=np.int64).reshape(-1, 3)
+    a, b, c = v[tris[:, 0]], v[tris[:, 1]], v[tris[:, 2]]
+    cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    keep = np.abs(cross) > 1e-15
+    tris, clockwise = tris[keep], cross[keep] < 0
+    tris[clockwise] = tris[clockwise][:, ::-1]
+    if len(tris) == 0:
+        raise ValueError("triangulation failed: is the polygon simple?")
+    return [(int(i), int(j), int(k)) for i, j, k in tris]
+
+
+def _ear_clip(vertices: np.ndarray) -> list[tuple[int, int, int]]:
+    """The original O(V^3) ear clipping, kept for short outlines (see ``LEGACY_MAX_VERTICES``)."""
     n = len(vertices)
     ccw = signed_area(vertices) > 0
     order = list(range(n)) if ccw else list(range(n))[::-1]
@@ -97,10 +132,12 @@ def is_convex(vertices: np.ndarray) -> bool:
 
 
 def convex_decomposition(vertices: np.ndarray) -> list[np.ndarray]:
-    """Split a simple polygon into convex pieces exactly (Hertel-Mehlhorn on an ear-clipping triangulation).
+    """Split a simple polygon into convex pieces exactly (Hertel-Mehlhorn on a triangulation).
 
     The union of the pieces is the polygon; no approximation is made. At most four times the optimal
-    number of pieces are returned, which is plenty for collision geometry.
+    number of pieces are returned, which is plenty for collision geometry. Up to ``LEGACY_MAX_VERTICES``
+    vertices the original pairwise merge runs (same pieces as before); above, each diagonal is visited once
+    through an edge -> piece dictionary (about linear in the number of vertices).
 
     Args:
         vertices: ``(V, 2)`` simple polygon.
@@ -108,7 +145,44 @@ def convex_decomposition(vertices: np.ndarray) -> list[np.ndarray]:
     Returns:
         A list of ``(k, 2)`` counter-clockwise convex polygons.
     """
-    pieces: list[list[int]] = [list(t) for t in triangulate(vertices)]
+    if len(vertices) <= LEGACY_MAX_VERTICES:
+        return _merge_pairwise(vertices, [list(t) for t in _ear_clip(vertices)])
+    return _merge_by_adjacency(vertices, [list(t) for t in _earcut(vertices)])
+
+
+def _merge_by_adjacency(vertices: np.ndarray, triangles: list[list[int]]) -> list[np.ndarray]:
+    """Hertel-Mehlhorn: drop each diagonal whose removal keeps both of its end corners convex."""
+    pieces = dict(enumerate(triangles))
+    owner: dict[tuple[int, int], int] = {}  # directed edge (i, j) -> the piece whose CCW loop has it
+    for key, loop in pieces.items():
+        for i, j in zip(loop, loop[1:] + loop[:1]):
+            owner[(i, j)] = key
+    diagonals = [(i, j) for (i, j) in owner if i < j and (j, i) in owner]
+    for i, j in diagonals:
+        first_key, second_key = owner[(i, j)], owner[(j, i)]
+        first, second = pieces[first_key], pieces[second_key]
+        k, m = first.index(i), second.index(j)
+        loop = [first[(k + 1 + t) % len(first)] for t in range(len(first))]  # j ... i along first
+        rest = [second[(m + 2 + t) % len(second)] for t in range(len(second) - 2)]  # after i, before j
+        candidate = loop + rest
+        if not (_convex_corner(vertices, candidate, 0) and _convex_corner(vertices, candidate, len(first) - 1)):
+            continue
+        del owner[(i, j)], owner[(j, i)]
+        pieces[first_key] = candidate
+        del pieces[second_key]
+        for a, b in zip(rest, rest[1:] + [j]):
+            owner[(a, b)] = first_key
+        owner[(i, rest[0] if rest else j)] = first_key
+    return [vertices[p].copy() for p in pieces.values()]
+
+
+def _convex_corner(vertices: np.ndarray, loop: list[int], k: int) -> bool:
+    n = len(loop)
+    return _cross(vertices[loop[k - 1]], vertices[loop[k]], vertices[loop[(k + 1) % n]]) >= -1e-12
+
+
+def _merge_pairwise(vertices: np.ndarray, pieces: list[list[int]]) -> list[np.ndarray]:
+    """The original merge: rescan all pairs after every join (kept for short outlines)."""
     merged = True
     while merged:
         merged = False

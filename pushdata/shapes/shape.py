@@ -43,6 +43,8 @@ __all__ = [
     "MAX_CLOUD_POINTS",
     "MAX_SHAPE_FILE_BYTES",
     "MAX_MESH_FILE_BYTES",
+    "MESH_SIMPLIFY_TOLERANCE_M",
+    "MESH_UNITS",
     "check_shape_name",
     "builtin_mismatch",
 ]
@@ -62,6 +64,11 @@ MAX_SHAPE_FILE_BYTES = 1_000_000
 """Largest shape JSON file read (a 256-vertex outline takes about 12 kB)."""
 MAX_MESH_FILE_BYTES = 200_000_000
 """Largest mesh file read."""
+MESH_SIMPLIFY_TOLERANCE_M = 5e-4
+"""A mesh's footprint is simplified (Douglas-Peucker, shapely's ``simplify``) to within this distance (m)
+before it becomes the shape's polygon, so the perimeter table, the cloud and the collision body all use the
+simplified outline. 0.5 mm is half the collision margin (1 mm) by which convex corners are rounded anyway;
+a smooth 400-vertex CAD outline 0.1 m across keeps about 40 vertices."""
 _MAX_NAME_LENGTH = 64
 _NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]*")
 
@@ -370,6 +377,10 @@ SHAPE_FILE_SUFFIXES = frozenset({".json"}) | MESH_SUFFIXES
 """Every suffix :func:`get_shape` reads as a shape file: JSON polygons and meshes."""
 
 
+MESH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+"""Length units a mesh file may be in, with the scale to metres (``shape_from_mesh(path, scale=...)``)."""
+
+
 def get_shape(spec: str | Path, **options: Any) -> Shape:
     """Resolve a built-in name (``"U"``), a JSON file or a mesh file into a :class:`Shape`.
 
@@ -455,9 +466,13 @@ def _read_shape_json(path: Path) -> Any:
 def shape_from_mesh(path: str | Path, scale: float = 1.0, **options: Any) -> Shape:
     """Use the footprint (projection on the ``z = 0`` plane) of a mesh file as the polygon.
 
+    The footprint is the union of the projected triangles (see :func:`_mesh_footprint`), simplified to
+    :data:`MESH_SIMPLIFY_TOLERANCE_M`; footprints in several pieces or with holes are refused.
+
     Args:
         path: any mesh trimesh loads (STL, OBJ, PLY, ...).
-        scale: multiply mesh coordinates by this to get metres (``0.001`` for millimetre meshes).
+        scale: multiply mesh coordinates by this to get metres (``0.001`` for millimetre meshes; see
+            :data:`MESH_UNITS`).
         **options: :class:`Shape` overrides; ``thickness`` defaults to the mesh's z extent.
     """
     import trimesh
@@ -484,8 +499,13 @@ def shape_from_mesh(path: str | Path, scale: float = 1.0, **options: Any) -> Sha
     if len(footprint.interiors) > 0:
         raise ShapeError(f"mesh file {str(path)!r}: the footprint has {len(footprint.interiors)} hole(s); "
                          "shapes with holes are not supported.")
-    footprint = footprint.simplify(1e-5)
+    raw_count = len(footprint.exterior.coords) - 1
+    footprint = footprint.simplify(MESH_SIMPLIFY_TOLERANCE_M)
     vertices = np.asarray(footprint.exterior.coords)[:-1]
+    if len(vertices) > MAX_VERTICES:
+        raise ShapeError(f"mesh file {str(path)!r}: the footprint has {len(vertices)} vertices after simplifying "
+                         f"{raw_count} to {MESH_SIMPLIFY_TOLERANCE_M * 1e3:g} mm, more than the limit of "
+                         f"{MAX_VERTICES}; is the scale right (--units mm for millimetre CAD files)?")
     options.setdefault("thickness", float(np.clip(mesh.extents[2], 0.005, 0.3)))
     shape = Shape(check_shape_name(options.pop("name", _name_from_stem(path))), vertices, **options)
     reserved = builtin_mismatch(shape)
@@ -496,8 +516,18 @@ def shape_from_mesh(path: str | Path, scale: float = 1.0, **options: Any) -> Sha
 
 
 def _mesh_footprint(mesh: Any) -> Any:
-    """Union of the xy projections of every non-vertical triangle (the silhouette seen from above)."""
+    """The silhouette seen from above: the union of the xy projections of the upward-facing triangles.
+
+    For a closed mesh the upward faces cover the silhouette once (the downward ones are used when a mesh has
+    none facing up). The union is exact, without grid snapping (snapping cracked smooth parts into pieces);
+    slivers left between neighbouring projections are closed by a buffer of ``+e`` then ``-e`` with
+    ``e = 1e-6`` times the mesh's size, so parts or holes wider than that stay apart and are refused.
+    """
     triangles = mesh.vertices[mesh.faces][:, :, :2]
-    flat_enough = np.abs(mesh.face_normals[:, 2]) > 1e-6
-    pieces = shapely.polygons(triangles[flat_enough])
-    return shapely.union_all(pieces, grid_size=1e-7).buffer(0)
+    normal_z = mesh.face_normals[:, 2]
+    facing = normal_z > 1e-6
+    if not facing.any():
+        facing = normal_z < -1e-6
+    union = shapely.union_all(shapely.polygons(triangles[facing]))
+    closing = 1e-6 * max(float(np.max(mesh.extents[:2])), 1e-9)
+    return union.buffer(closing, join_style="mitre").buffer(-closing, join_style="mitre")
