@@ -1,4 +1,4 @@
-"""``pushctl dataset``: build, inspect, validate and upgrade pushing datasets.
+"""``pushctl dataset``: build, inspect, validate, upgrade and export pushing datasets.
 
 Examples::
 
@@ -12,6 +12,7 @@ Examples::
     pushctl dataset merge data/U --out U_all.h5
     pushctl dataset build --shape shapes/family --trajectories 20 --out family.h5   # one multi-shape file
     pushctl dataset merge data/family --multi-shape --out family.h5
+    pushctl dataset export datasets/U.h5 --to minari --id pushctl/U-v0   # pip install 'pushctl[minari]'
 """
 
 from __future__ import annotations
@@ -260,3 +261,31 @@ def merge_command(
                           multi_shape=multi_shape)
     ds = load(path)
     typer.echo(f"wrote {path}: {ds.n_trajectories} trajectories, {ds.n_transitions} transitions")
+
+
+_EXPORT_FORMATS = ("minari",)
+
+
+@app.command("export")
+@user_errors
+def export_command(
+    path: Path = typer.Argument(..., help="A dataset file or shard folder (of one shape)."),
+    to: str = typer.Option(..., "--to", help="The target format: minari."),
+    dataset_id: str = typer.Option(..., "--id", help="The Minari dataset id, '(namespace/)name-v<N>'."),
+    overwrite: bool = typer.Option(False, help="Replace a local Minari dataset of that id."),
+    author: str = typer.Option(None, help="Author stored in the Minari metadata."),
+) -> None:
+    """Write a dataset in another library's format: Minari (one episode per trajectory, into Minari's dataset
+    root, $MINARI_DATASETS_PATH or ~/.minari/datasets; then minari.load_dataset(ID))."""
+    from pushdata.errors import unknown_name_message
+
+    if to not in _EXPORT_FORMATS:
+        raise ConfigError(unknown_name_message("export format", to, _EXPORT_FORMATS))
+    from pushdata.format.minari_export import export_minari
+
+    ds = load(path)
+    written = export_minari(ds, dataset_id, overwrite=overwrite, author=author)
+    episodes = sum(1 for part in ds.shards for lo, hi in zip(part.state_offsets[:-1], part.state_offsets[1:])
+                   if hi - lo > 1)  # trajectories with at least one push
+    typer.echo(f"wrote Minari dataset {dataset_id!r} to {written}: {episodes} episodes, {ds.n_transitions} steps; "
+               f"read it with minari.load_dataset({dataset_id!r})")
