@@ -1,6 +1,7 @@
 """PyBullet bodies of the pushed object and the table.
 
-The object's collision geometry is exact: the shape's polygon is split into convex pieces
+The object's collision geometry is exact for outlines of up to 64 vertices (longer ones are first simplified
+to :data:`COLLISION_SIMPLIFY_TOLERANCE_M`, see :func:`collision_outline`): the outline is split into convex pieces
 (:func:`pushdata.shapes.polygon.convex_decomposition`, no approximation), each piece is extruded to the shape's
 thickness, and the prisms form one compound PyBullet body (one convex hull per piece; no V-HACD). The
 prisms are written once to a small OBJ file in the cache folder (PyBullet's compound-of-hulls loader reads
@@ -33,16 +34,30 @@ import trimesh
 from shapely.geometry import Polygon
 
 from pushdata.planar import rotate, yaw_from_quaternion
-from pushdata.shapes.polygon import convex_decomposition, orient_clockwise, signed_area, triangulate
+from pushdata.shapes.polygon import (
+    LEGACY_MAX_VERTICES,
+    convex_decomposition,
+    orient_clockwise,
+    signed_area,
+    triangulate,
+)
 from pushdata.shapes.shape import Shape
 
 __all__ = [
-    "COLLISION_MARGIN", "cache_dir", "write_cached", "object_prisms", "planar_inertia_diagonal", "create_object_body",
+    "COLLISION_MARGIN", "COLLISION_SIMPLIFY_TOLERANCE_M", "collision_outline", "cache_dir", "write_cached",
+    "object_prisms", "planar_inertia_diagonal", "create_object_body",
     "create_table", "SupportFriction", "footprint_cells", "OBJECT_RGBA", "TABLE_RGBA",
 ]
 
 COLLISION_MARGIN = 1e-3
 """Collision margin (m) of the object's convex pieces, by which they are inset (see the module docstring)."""
+
+COLLISION_SIMPLIFY_TOLERANCE_M = 5e-4
+"""Outlines longer than :data:`pushdata.shapes.polygon.LEGACY_MAX_VERTICES` vertices are simplified to within
+this distance (m, shapely's topology-preserving ``simplify``) for the collision body only; the shape's own
+polygon (perimeter table, cloud, friction cells, inertia) stays exact. Every contact is computed against
+each convex piece, so fewer pieces push faster (an exact 256-vertex cam: 58 pieces, 2.6x the time per push
+of U). Shorter outlines, U, L, M and the generated shapes among them, are used exactly as before."""
 
 OBJECT_RGBA = (0.15, 0.35, 0.85, 1.0)
 """Colour (RGBA, 0..1) of the pushed object, in the simulator's window and in rendered frames."""
@@ -72,6 +87,20 @@ def write_cached(name_prefix: str, suffix: str, text: str) -> Path:
     return path
 
 
+def collision_outline(shape: Shape) -> np.ndarray:
+    """The outline ``(V', 2)`` (m, body frame) the collision body is built from.
+
+    The shape's polygon itself up to ``LEGACY_MAX_VERTICES`` vertices; above, the polygon simplified to
+    :data:`COLLISION_SIMPLIFY_TOLERANCE_M`.
+    """
+    polygon = shape.polygon_body
+    if len(polygon) <= LEGACY_MAX_VERTICES:
+        return polygon
+    simplified = Polygon(polygon).simplify(COLLISION_SIMPLIFY_TOLERANCE_M, preserve_topology=True)
+    coords = np.asarray(simplified.exterior.coords)[:-1]
+    return coords if len(coords) >= 3 else polygon
+
+
 def object_prisms(shape: Shape, inset: float = 0.0) -> list[trimesh.Trimesh]:
     """The convex pieces of the shape extruded to its thickness, in the body frame.
 
@@ -81,13 +110,14 @@ def object_prisms(shape: Shape, inset: float = 0.0) -> list[trimesh.Trimesh]:
             moved inwards; faces between two pieces stay where they are.
 
     Returns:
-        One watertight convex prism per piece of ``convex_decomposition(shape.polygon_body)``, spanning
+        One watertight convex prism per piece of ``convex_decomposition(collision_outline(shape))``, spanning
         ``z`` in ``[-thickness / 2 + inset, thickness / 2 - inset]`` (m).
     """
     prisms = []
     height = float(shape.thickness) - 2.0 * inset
-    outline = Polygon(shape.polygon_body).exterior
-    for piece in convex_decomposition(shape.polygon_body):
+    polygon = collision_outline(shape)
+    outline = Polygon(polygon).exterior
+    for piece in convex_decomposition(polygon):
         if inset > 0.0:
             piece = _inset_surface_edges(piece, outline, inset)
         fan = np.array([[0, k, k + 1] for k in range(1, len(piece) - 1)])

@@ -12,7 +12,7 @@ from shapely.geometry import Polygon
 from shapely.ops import unary_union
 
 from pushdata.errors import ShapeError
-from pushdata.shapes import get_shape, shape_from_mesh
+from pushdata.shapes import Shape, get_shape, shape_from_mesh
 from pushdata.shapes.polygon import LEGACY_MAX_VERTICES, _ear_clip, convex_decomposition, is_convex, triangulate
 from pushdata.shapes.shape import MAX_VERTICES, MESH_SIMPLIFY_TOLERANCE_M
 
@@ -115,3 +115,32 @@ def test_5000_vertex_smooth_outline_is_simplified(tmp_path: Path) -> None:
     path = _write_stl(tmp_path / "fine.stl", Polygon(cam_outline(5000)), height=0.02)
     shape = get_shape(path)
     assert len(shape.polygon_body) <= MAX_VERTICES
+
+
+# ---------------------------------------------------------------------------------------------- simulation
+def test_collision_outline_is_exact_for_short_and_simplified_for_long_outlines() -> None:
+    from pushdata.sim.body import COLLISION_SIMPLIFY_TOLERANCE_M, collision_outline
+
+    u_shape = get_shape("U")
+    assert collision_outline(u_shape) is u_shape.polygon_body
+    long_shape = Shape("cam256", cam_outline(256), thickness=0.03)
+    outline = collision_outline(long_shape)
+    assert len(outline) < 64
+    assert Polygon(outline).hausdorff_distance(Polygon(long_shape.polygon_body)) <= COLLISION_SIMPLIFY_TOLERANCE_M
+    assert len(convex_decomposition(outline)) < 16
+
+
+def test_one_real_push_of_a_mesh_part_in_millimetres(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from pushdata.sim import PushSim
+
+    monkeypatch.setenv("PUSHCTL_CACHE_DIR", str(tmp_path / "cache"))
+    path = _write_stl(tmp_path / "cam.stl", Polygon(cam_outline(400, radius=50.0)), height=30.0)
+    shape = shape_from_mesh(path, scale=0.001)
+    with PushSim(shape) as sim:
+        start, _ = sim.reset(seed=0)
+        bounds = sim.action_bounds
+        index = float(shape.reachable_indices[0])
+        sim.push(np.array([index, 0.0, bounds.max_push_length]))
+        end = sim.get_state()
+    assert np.isfinite(end).all()
+    assert np.linalg.norm(end[:2] - start[:2]) > 1e-3  # the part moved
