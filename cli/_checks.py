@@ -6,12 +6,16 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-from pushdata.errors import ConfigError
+from pushdata.errors import ConfigError, unknown_name_message
+from pushdata.shapes.shape import MESH_SUFFIXES, MESH_UNITS
 
-__all__ = ["FIGURE_SUFFIXES", "MAX_SEED", "check_output_file", "check_seed"]
+__all__ = [
+    "FIGURE_SUFFIXES", "MAX_SEED", "UNITS_HELP", "check_output_file", "check_seed", "check_units", "mesh_options",
+]
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 MAX_SEED = 2**63 - 1
+UNITS_HELP = "Length unit of mesh files (m, cm or mm; CAD files are usually mm). JSON files give 'units' inside."
 
 
 def check_output_file(path: Path, suffixes: Sequence[str], what: str) -> Path:
@@ -39,3 +43,19 @@ def check_seed(seed: int, option: str = "--seed") -> int:
     if not 0 <= seed <= MAX_SEED:
         raise ConfigError(f"{option} {seed} must be an integer in [0, 2**63 - 1].")
     return seed
+
+
+def check_units(units: str | None) -> float | None:
+    """The scale to metres of a ``--units`` value (``None`` when the option was not given)."""
+    if units is None:
+        return None
+    if units not in MESH_UNITS:
+        raise ConfigError("--units: " + unknown_name_message("unit", units, MESH_UNITS))
+    return MESH_UNITS[units]
+
+
+def mesh_options(spec: str, scale: float | None) -> dict[str, float]:
+    """``{"scale": scale}`` for a mesh file when ``--units`` was given, else ``{}``."""
+    if scale is None or Path(spec).suffix.lower() not in MESH_SUFFIXES:
+        return {}
+    return {"scale": scale}

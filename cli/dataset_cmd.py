@@ -4,6 +4,7 @@ Examples::
 
     pushctl dataset build --shape U                       # 200 x 10 pushes -> datasets/U.h5
     pushctl dataset build --shape my_part.json --trajectories 50 --workers 2 --out data/part.h5
+    pushctl dataset build --shape part.stl --units mm --trajectories 50   # a CAD mesh in millimetres
     pushctl dataset info datasets/U.h5
     pushctl dataset plot datasets/U.h5 --out coverage.png
     pushctl dataset validate datasets/U.h5
@@ -27,6 +28,7 @@ from typing import Any
 
 import typer
 
+from pushctl._checks import UNITS_HELP, check_units, mesh_options
 from pushctl._errors import user_errors
 from pushctl._progress import progress_bar
 from pushctl._tables import print_fields
@@ -56,6 +58,7 @@ def build_command(
     backend: str = typer.Option("local", help="'local' (multiprocessing) or 'ray'."),
     address: str = typer.Option(None, help="Ray cluster address (default: start a local Ray)."),
     overwrite: bool = typer.Option(False, help="Replace an existing output file."),
+    units: str = typer.Option(None, help=UNITS_HELP),
 ) -> None:
     """Collect random pushes in PyBullet with the Panda and write HDF5 datasets.
 
@@ -67,7 +70,12 @@ def build_command(
     config = CollectConfig(trajectories=trajectories, steps=steps, seed=seed, workers=workers)  # cheap checks first
     if shard_size is not None and shard_size < 1:
         raise ConfigError(f"--shard-size {shard_size} must be at least 1 (leave it out for one .h5 file).")
-    shapes = [get_shape(spec) for spec in _expand_shape_specs(shape)]
+    scale = check_units(units)
+    specs = _expand_shape_specs(shape)
+    if scale is not None and not any(mesh_options(spec, scale) for spec in specs):
+        raise ConfigError(f"--units {units} applies to mesh files, and no --shape is one (a JSON shape file "
+                          "gives 'units' inside, built-in shapes are in metres).")
+    shapes = [get_shape(spec, **mesh_options(spec, scale)) for spec in specs]
     command = "pushctl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else ""
     multi_file = len(shapes) > 1 and out is not None and out.suffix == ".h5" and shard_size is None
     if multi_file and out is not None and out.exists() and not overwrite:  # before minutes of collection

@@ -5,6 +5,7 @@ Examples::
     pushctl shape list
     pushctl shape show U --out U.png
     pushctl shape show my_part.json --n-perimeter 64 --out my_part.png
+    pushctl shape show part.stl --units mm --out part.png     # CAD meshes are usually in millimetres
     pushctl shape random --count 200 --seed 0 --out shapes/       # procedural family, one JSON per shape
     pushctl shape random --count 10 --family star,letter --out shapes/
 """
@@ -12,11 +13,13 @@ Examples::
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import typer
 
-from pushctl._checks import FIGURE_SUFFIXES, check_output_file
+from pushctl._checks import FIGURE_SUFFIXES, UNITS_HELP, check_output_file, check_units, mesh_options
 from pushctl._errors import user_errors
+from pushdata.errors import ConfigError
 from pushdata.shapes import get_shape, list_shapes
 from pushdata.shapes.plotting import plot_shape
 
@@ -39,9 +42,15 @@ def show_command(
     shape: str = typer.Argument(..., help="Built-in name (U, L, M), a .json vertex file or a mesh file."),
     out: Path = typer.Option(None, "--out", "-o", help="PNG to write (default: <shape>.png)."),
     n_perimeter: int = typer.Option(None, help="Number of perimeter points n_p (default: the shape's)."),
+    units: str = typer.Option(None, help=UNITS_HELP),
 ) -> None:
     """Draw a shape with its clockwise-numbered perimeter points and outward normals."""
-    options = {"n_perimeter": n_perimeter} if n_perimeter is not None else {}
+    scale = check_units(units)
+    if scale is not None and not mesh_options(shape, scale):
+        raise ConfigError(f"--units {units} applies to mesh files; {shape!r} is not one (a JSON shape file "
+                          "gives 'units' inside, built-in shapes are in metres).")
+    options: dict[str, Any] = {"n_perimeter": n_perimeter} if n_perimeter is not None else {}
+    options.update(mesh_options(shape, scale))
     if out is not None:
         check_output_file(out, FIGURE_SUFFIXES, "a shape figure")
     resolved = get_shape(shape, **options)

@@ -499,13 +499,18 @@ def shape_from_mesh(path: str | Path, scale: float = 1.0, **options: Any) -> Sha
     if len(footprint.interiors) > 0:
         raise ShapeError(f"mesh file {str(path)!r}: the footprint has {len(footprint.interiors)} hole(s); "
                          "shapes with holes are not supported.")
+    low, high = np.asarray(footprint.bounds[:2]), np.asarray(footprint.bounds[2:])
+    if (high - low).max() > MAX_EXTENT_M or (high - low).min() < MIN_EXTENT_M:
+        raise ShapeError(f"mesh file {str(path)!r}: the footprint is {high[0] - low[0]:.3g} x {high[1] - low[1]:.3g} m "
+                         f"at scale {scale:g}, outside [{MIN_EXTENT_M}, {MAX_EXTENT_M}] m per side; is the scale right "
+                         "(scale=0.001, --units mm, for millimetre CAD files)?")
     raw_count = len(footprint.exterior.coords) - 1
     footprint = footprint.simplify(MESH_SIMPLIFY_TOLERANCE_M)
     vertices = np.asarray(footprint.exterior.coords)[:-1]
     if len(vertices) > MAX_VERTICES:
         raise ShapeError(f"mesh file {str(path)!r}: the footprint has {len(vertices)} vertices after simplifying "
                          f"{raw_count} to {MESH_SIMPLIFY_TOLERANCE_M * 1e3:g} mm, more than the limit of "
-                         f"{MAX_VERTICES}; is the scale right (--units mm for millimetre CAD files)?")
+                         f"{MAX_VERTICES}; decimate or smooth the outline in the CAD tool.")
     options.setdefault("thickness", float(np.clip(mesh.extents[2], 0.005, 0.3)))
     shape = Shape(check_shape_name(options.pop("name", _name_from_stem(path))), vertices, **options)
     reserved = builtin_mismatch(shape)
