@@ -39,7 +39,7 @@ from pushdata.shapes import Shape
 from pushmodels.features import CONTINUOUS_NAMES, check_actions, check_states, continuous_features, input_names
 from pushmodels.planar import compose, relative_pose
 
-__all__ = ["DynamicsModel", "PaperInputLayer"]
+__all__ = ["DynamicsModel", "PaperInputLayer", "set_statistics"]
 
 _N_CONTINUOUS = len(CONTINUOUS_NAMES)
 
@@ -65,6 +65,17 @@ class PaperInputLayer(nn.Linear):
         table = (self.weight[:, 6 : 6 + self.n_points].t() + self.bias).contiguous()
         # In-place addmm_ into the gathered rows is ~10x faster on CPU than an out-of-place addmm here.
         return table.index_select(0, p).addmm_(features, self.weight.index_select(1, self.continuous_columns).t())
+
+
+def set_statistics(model: nn.Module, features: torch.Tensor, delta: torch.Tensor) -> None:
+    """Set ``model``'s ``input_mean/std`` from raw features ``(N, F)`` and ``output_mean/std`` from body-frame
+    displacements ``(N, 3)`` (population statistics; columns with (near) zero spread keep a std of 1)."""
+    for (mean_name, std_name), values in ((("input_mean", "input_std"), features),
+                                          (("output_mean", "output_std"), delta)):
+        mean, std = values.mean(0), values.std(0, unbiased=False)
+        std = torch.where(std > 1e-9, std, torch.ones_like(std))
+        getattr(model, mean_name).copy_(mean)
+        getattr(model, std_name).copy_(std)
 
 
 class DynamicsModel(nn.Module):
@@ -197,12 +208,7 @@ class DynamicsModel(nn.Module):
         state64, action64 = state.detach().double().cpu(), action.detach().double().cpu()
         features, _ = continuous_features(state64, action64, self.perimeter_points_body.double().cpu())
         delta = relative_pose(state64, next_state.detach().double().cpu())
-        for (mean_name, std_name), values in ((("input_mean", "input_std"), features),
-                                              (("output_mean", "output_std"), delta)):
-            mean, std = values.mean(0), values.std(0, unbiased=False)
-            std = torch.where(std > 1e-9, std, torch.ones_like(std))
-            getattr(self, mean_name).copy_(mean)
-            getattr(self, std_name).copy_(std)
+        set_statistics(self, features, delta)
 
     def normalization(self) -> dict[str, list[float]]:
         """The four normalisation vectors as plain lists (for JSON)."""

@@ -38,7 +38,7 @@ from torch import nn
 
 from pushdata import ConfigError, Shape
 from pushmodels._registry import register_model
-from pushmodels.base import DynamicsModel
+from pushmodels.base import DynamicsModel, set_statistics
 from pushmodels.features import point_index
 from pushmodels.planar import relative_pose
 
@@ -244,12 +244,7 @@ class GeoMLP(DynamicsModel):
         push, p = self.push_features(action64)
         static = self.static_table.double().cpu().index_select(0, p.cpu())
         delta = relative_pose(state.detach().double().cpu(), next_state.detach().double().cpu())
-        for (mean_name, std_name), values in ((("input_mean", "input_std"), torch.cat([static, push], dim=1)),
-                                              (("output_mean", "output_std"), delta)):
-            mean, std = values.mean(0), values.std(0, unbiased=False)
-            std = torch.where(std > 1e-9, std, torch.ones_like(std))
-            getattr(self, mean_name).copy_(mean)
-            getattr(self, std_name).copy_(std)
+        set_statistics(self, torch.cat([static, push], dim=1), delta)
         if self.length_scaled:  # delta = l * g: standardise g = delta / l (no offset, so l = 0 moves nothing)
             per_metre = delta / push[:, _L_COLUMN : _L_COLUMN + 1].clamp_min(1e-3)
             std = per_metre.std(0, unbiased=False)

@@ -34,12 +34,12 @@ from torch import nn
 
 from pushdata import ConfigError, Shape
 from pushmodels._registry import register_model
-from pushmodels.base import DynamicsModel
+from pushmodels.base import DynamicsModel, set_statistics
 from pushmodels.features import point_index
 from pushmodels.planar import relative_pose
 
 __all__ = ["PointNetDynamics", "ShapeEncoder", "N_OUTLINE", "ARC_OFFSETS_M", "shape_tables", "N_PUSH_FEATURES",
-           "push_features", "set_statistics", "static_rows"]
+           "push_features", "static_rows"]
 
 N_OUTLINE = 64
 """Outline samples the encoder reads per shape."""
@@ -172,19 +172,6 @@ class ShapeEncoder(nn.Module):
         h = self.point_mlp(outline)
         pooled = torch.cat([h.max(dim=1).values, h.mean(dim=1), global_], dim=1)
         return self.project(pooled)
-
-
-def set_statistics(model: DynamicsModel, features: torch.Tensor, delta: torch.Tensor) -> None:
-    """Set ``input_mean/std`` from raw features ``(N, F)`` and ``output_mean/std`` from displacements ``(N, 3)``.
-
-    Columns with (near) zero spread keep a standard deviation of 1.
-    """
-    for (mean_name, std_name), values in ((("input_mean", "input_std"), features),
-                                          (("output_mean", "output_std"), delta)):
-        mean, std = values.mean(0), values.std(0, unbiased=False)
-        std = torch.where(std > 1e-9, std, torch.ones_like(std))
-        getattr(model, mean_name).copy_(mean)
-        getattr(model, std_name).copy_(std)
 
 
 def push_features(static: torch.Tensor, action: torch.Tensor) -> torch.Tensor:

@@ -27,13 +27,13 @@ import torch
 
 from pushdata import ConfigError, DatasetError, Shape, load
 from pushdata.config import check_config_keys
+from pushmodels.base import set_statistics
 from pushmodels.planar import relative_pose
 from pushmodels.pointnet import (
     ARC_OFFSETS_M,
     N_VECTOR_COLUMNS,
     PointNetDynamics,
     push_features,
-    set_statistics,
     shape_tables,
 )
 
