@@ -5,7 +5,7 @@ Usage::
     python scripts/bench_meshes.py                   # all three parts
     python scripts/bench_meshes.py --part polygon    # triangulation and merge, old and new, U / M / 200 vertices
     python scripts/bench_meshes.py --part load       # 50,000-face STL in millimetres -> Shape -> PushSim
-    python scripts/bench_meshes.py --part push --pushes 60   # ms per push: U against a 400-vertex cam STL
+    python scripts/bench_meshes.py --part push --pushes 60 --rounds 3   # ms per push: U against a 400-vertex cam
 
 ``polygon`` times the original ear clipping and pairwise Hertel-Mehlhorn merge (still used up to
 ``LEGACY_MAX_VERTICES`` vertices) against mapbox-earcut and the edge-adjacency merge on the same outlines.
@@ -108,13 +108,14 @@ def bench_load() -> None:
           f"{reset - built:.3f} s; total {reset - started:.3f} s (target < 2 s)")
 
 
-def _ms_per_push(shape: Shape, n_pushes: int, seed: int) -> tuple[float, int]:
+def _ms_per_push(shape: Shape, n_pushes: int, seed: int) -> tuple[float, float, int]:
+    """Wall and CPU milliseconds per push, and the number of failed pushes."""
     rng = np.random.default_rng(seed)
     failed = 0
     with PushSim(shape) as sim:
         sim.reset(seed=seed)
         bounds = sim.action_bounds
-        started = time.perf_counter()
+        started, cpu_started = time.perf_counter(), time.process_time()
         for k in range(n_pushes):
             if k % 10 == 0:
                 sim.reset(seed=int(rng.integers(2**31)))
@@ -126,18 +127,25 @@ def _ms_per_push(shape: Shape, n_pushes: int, seed: int) -> tuple[float, int]:
             except SimulationError:
                 failed += 1
                 sim.reset(seed=int(rng.integers(2**31)))
-        return 1e3 * (time.perf_counter() - started) / n_pushes, failed
+        wall, cpu = time.perf_counter() - started, time.process_time() - cpu_started
+        return 1e3 * wall / n_pushes, 1e3 * cpu / n_pushes, failed
 
 
-def bench_push(n_pushes: int, seed: int) -> None:
+def bench_push(n_pushes: int, seed: int, rounds: int) -> None:
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "cam400.stl"
         trimesh.creation.extrude_polygon(Polygon(cam_outline(400, 50.0)), 30.0).export(path)
         cam = shape_from_mesh(path, scale=0.001)
-    for label, shape in (("U", get_shape("U")), (f"cam400 ({len(cam.polygon_body)} vertices)", cam),
-                         ("U again", get_shape("U"))):
-        ms, failed = _ms_per_push(shape, n_pushes, seed)
-        print(f"{label:>26}: {ms:.1f} ms per push ({n_pushes} pushes, {failed} failed)")
+    shapes = {"U": get_shape("U"), f"cam400 ({len(cam.polygon_body)} vertices)": cam}
+    numbers: dict[str, list[tuple[float, float, int]]] = {label: [] for label in shapes}
+    for _ in range(rounds):  # interleaved, so that the shared machine's load falls on both alike
+        for label, shape in shapes.items():
+            numbers[label].append(_ms_per_push(shape, n_pushes, seed))
+    for label, runs in numbers.items():
+        wall = np.median([r[0] for r in runs])
+        cpu = np.median([r[1] for r in runs])
+        print(f"{label:>22}: median of {rounds} rounds of {n_pushes} pushes: {wall:.1f} ms wall, {cpu:.1f} ms CPU "
+              f"per push ({sum(r[2] for r in runs)} failed in all)")
 
 
 def main() -> None:
@@ -145,13 +153,14 @@ def main() -> None:
     parser.add_argument("--part", choices=["polygon", "load", "push", "all"], default="all")
     parser.add_argument("--pushes", type=int, default=60)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds of the push timing")
     args = parser.parse_args()
     if args.part in ("polygon", "all"):
         bench_polygon()
     if args.part in ("load", "all"):
         bench_load()
     if args.part in ("push", "all"):
-        bench_push(args.pushes, args.seed)
+        bench_push(args.pushes, args.seed, args.rounds)
 
 
 if __name__ == "__main__":
