@@ -56,7 +56,7 @@ def write_manifest(folder: Path, shape: Shape, config: Any, sim_config: Any, pat
                        "transitions": ds.n_transitions, "first_index": int(ds.trajectory_index[0]),
                        "sha256": ds.sha256})
     manifest = {
-        "format": MANIFEST_FORMAT, "schema_version": S.SINGLE_SHAPE_VERSION, "shape_name": shape.name,
+        "format": MANIFEST_FORMAT, "schema_version": S.SCHEMA_VERSION, "shape_name": shape.name,
         "seed": config.seed, "collect_config": config.to_dict(), "sim_config": sim_config.to_dict(),
         "n_trajectories": sum(s["trajectories"] for s in shards),
         "n_transitions": sum(s["transitions"] for s in shards), "shards": shards,

@@ -33,7 +33,9 @@ class Dataset:
     Attributes:
         path, schema_version, created, package_version, seed, command, shape (a rebuilt :class:`Shape`),
         sim_config and collect_config (dicts), state_offsets ``(n_traj+1,)``, status ``(n_traj,)`` str,
-        trajectory_seed, trajectory_index ``(n_traj,)``, states ``(n_states, 3)``, actions ``(n_transitions, 3)``.
+        trajectory_seed, trajectory_index ``(n_traj,)``, states ``(n_states, 3)``, actions ``(n_transitions, 3)``,
+        array_attrs (schema 1.2: ``{"states": {"columns": (...), "units": (...), "frame": ..., "axes": (...)},
+        ...}`` as stored; empty dicts for older files).
     """
 
     def __init__(self, path: str | Path, *, validate: bool = True) -> None:
@@ -100,6 +102,9 @@ class Dataset:
         self.actions_shape, self.actions_dtype = actions.shape, actions.dtype
         self.cloud_shape = clouds.shape
         self.cloud_dtype = clouds.dtype
+        self.array_attrs = {name: {key: _attr_value(array.attrs[key]) for key in S.ARRAY_ATTR_NAMES
+                                   if key in array.attrs}
+                            for name, array in ((S.STATES, states), (S.ACTIONS, actions), (S.CLOUDS, clouds))}
         self.declared_counts = (int(attrs["n_trajectories"]), int(attrs["n_transitions"]))
 
     def _read_shapes(self, f: h5py.File) -> tuple[list[Shape], np.ndarray]:
@@ -333,6 +338,13 @@ def _json_object(value: Any, name: str, path: Path) -> dict[str, Any]:
         raise DatasetError(f"{where} must be a JSON object, got {type(data).__name__} ({_text(value)[:40]!r}); "
                            "the file was edited or damaged.")
     return data
+
+
+def _attr_value(value: Any) -> str | tuple[str, ...]:
+    """A column attribute (schema 1.2) as a string or a tuple of strings, whatever h5py returned."""
+    if isinstance(value, (bytes, str)):
+        return _text(value)
+    return tuple(_text(v) for v in np.asarray(value).reshape(-1))
 
 
 def _text(value: Any) -> str:

@@ -1,6 +1,6 @@
 """The pushdata HDF5 layout, written down once.
 
-Schema version ``1.0.0`` (semantic versioning, independent of the package version): a reader of major version
+Schema version ``1.2.0`` (semantic versioning, independent of the package version): a reader of major version
 M reads every file of major M whose minor is not newer than its own; older majors are migrated
 (:mod:`pushdata.format.migrate`); newer majors are refused with :class:`~pushdata.errors.SchemaVersionError`.
 
@@ -22,6 +22,9 @@ Layout (``n_traj`` trajectories, ``n_states`` states in all, ``n_transitions = n
     /actions                       (n_transitions, 3) float64  [p, phi, l]; p integer-valued
     /clouds                        (n_states, N, 2)  float32  world-frame cloud of each state
 
+Since 1.2 ``/states``, ``/actions`` and ``/clouds`` carry their column names, units, frame and axes as
+attributes (:data:`ARRAY_ATTRS`); readers do not need them (1.0 and 1.1 files lack them).
+
 Trajectory ``k`` with states ``s = o[k] .. o[k+1]-1`` has the transitions
 ``(states[s], actions[s - k], states[s + 1], clouds[s], clouds[s + 1])`` for ``s < o[k+1] - 1``: no state or
 cloud is stored twice. A trajectory whose last push failed keeps the transitions before the failure and
@@ -33,7 +36,6 @@ from __future__ import annotations
 __all__ = [
     "FORMAT_NAME",
     "SCHEMA_VERSION",
-    "SINGLE_SHAPE_VERSION",
     "SHAPES_GROUP",
     "TRAJ_SHAPE",
     "MAX_SHAPES",
@@ -48,16 +50,18 @@ __all__ = [
     "STATES",
     "ACTIONS",
     "CLOUDS",
+    "ARRAY_ATTRS_SINCE",
+    "ARRAY_ATTR_NAMES",
+    "ARRAY_ATTRS",
     "parse_version",
 ]
 
 FORMAT_NAME = "pushdata"
-SCHEMA_VERSION = "1.1.0"
-"""The newest schema this package reads and writes. 1.1 adds multi-shape files (``/shapes``,
-``/trajectories/shape_index``); files of one shape are still written as :data:`SINGLE_SHAPE_VERSION`, so
-readers of 1.0 keep reading them."""
-SINGLE_SHAPE_VERSION = "1.0.0"
-"""The schema version written for files of one shape (their layout did not change in 1.1)."""
+SCHEMA_VERSION = "1.2.0"
+"""The newest schema this package reads, and the one it writes for every new file. History: 1.0, the layout
+above; 1.1 adds multi-shape files (``/shapes``, ``/trajectories/shape_index``; files of one shape were still
+written as 1.0.0); 1.2 adds the column attributes of ``/states``, ``/actions`` and ``/clouds``
+(:data:`ARRAY_ATTRS`) to every file, of one shape or several. Files of 1.0 and 1.1 are read as they are."""
 SHAPES_GROUP = "shapes"
 """1.1, multi-shape files: ``/shapes/<k>`` (``k`` zero-padded to 4 digits) holds shape ``k``'s tables, like
 ``/shape``, with its ``Shape.to_dict()`` JSON as the ``shape`` attribute; ``/shape`` holds shape 0."""
@@ -96,6 +100,35 @@ TRAJ_INDEX = "index"
 STATES = "states"
 ACTIONS = "actions"
 CLOUDS = "clouds"
+
+ARRAY_ATTRS_SINCE = "1.2.0"
+"""The schema version that added :data:`ARRAY_ATTRS`: files of it or newer must carry them."""
+ARRAY_ATTR_NAMES = ("columns", "units", "frame", "axes")
+"""1.2: the attributes of ``/states``, ``/actions`` and ``/clouds``: ``columns`` and ``units`` (one string per
+entry of the last axis), ``frame`` (a string) and ``axes`` (one name per dimension of the array)."""
+ARRAY_ATTRS: dict[str, dict[str, str | tuple[str, ...]]] = {
+    STATES: {
+        "columns": ("x", "y", "theta"),
+        "units": ("m", "m", "rad"),
+        "frame": "world",
+        "axes": ("state", "column"),
+    },
+    ACTIONS: {
+        "columns": ("p", "phi", "l"),
+        "units": ("index", "rad", "m"),
+        "frame": "body: p indexes /shape/perimeter_points_body, phi is measured from the inward normal at p; "
+                 "l is the push length",
+        "axes": ("transition", "column"),
+    },
+    CLOUDS: {
+        "columns": ("x", "y"),
+        "units": ("m", "m"),
+        "frame": "world",
+        "axes": ("state", "point", "coordinate"),
+    },
+}
+"""1.2: the value of each of :data:`ARRAY_ATTR_NAMES` on each array, written by the writer and checked by
+``pushctl dataset validate`` when present (required from 1.2 on)."""
 
 COMPRESSION = "gzip"
 COMPRESSION_LEVEL = 4

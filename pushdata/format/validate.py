@@ -30,6 +30,7 @@ def validation_problems(ds: DatasetFile) -> list[str]:
     if problems:  # indices are meaningless when the structure is broken
         return problems
     problems += _metadata_problems(ds)
+    problems += _array_attr_problems(ds)
     problems += _shape_problems(ds)
     problems += _value_problems(ds)
     if not problems:
@@ -87,6 +88,26 @@ def _metadata_problems(ds: DatasetFile) -> list[str]:
         SimConfig.from_dict(ds.sim_config)
     except PushctlError as exc:
         out.append(f"the sim_config attribute is not a simulator configuration ({exc})")
+    return out
+
+
+def _array_attr_problems(ds: DatasetFile) -> list[str]:
+    """Schema 1.2: the column attributes of /states, /actions, /clouds match :data:`~pushdata.format.schema.ARRAY_ATTRS`
+    where present; from 1.2 on they must be present (older files lack them and are valid without)."""
+    out = []
+    stored_all = getattr(ds, "array_attrs", {})
+    try:
+        required = S.parse_version(str(getattr(ds, "schema_version", "1.0.0"))) >= S.parse_version(S.ARRAY_ATTRS_SINCE)
+    except ValueError:
+        required = False
+    for name, expected_attrs in S.ARRAY_ATTRS.items():
+        stored = stored_all.get(name, {})
+        for key, expected in expected_attrs.items():
+            if key not in stored:
+                if required:
+                    out.append(f"/{name} lacks its {key!r} attribute (schema 1.2 writes {expected!r})")
+            elif stored[key] != expected:
+                out.append(f"/{name} attribute {key!r} is {stored[key]!r}, expected {expected!r}")
     return out
 
 

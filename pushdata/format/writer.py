@@ -60,17 +60,19 @@ def write_dataset(
     attrs = _root_attrs(shapes[0], seed=seed, sim_config=sim_config, collect_config=collect_config, command=command,
                         n_trajectories=len(trajectories), n_transitions=len(actions))
     if len(shapes) > 1:
-        attrs.update(schema_version=S.SCHEMA_VERSION, shape_name=f"{len(shapes)} shapes")
+        attrs.update(shape_name=f"{len(shapes)} shapes")
 
     def fill(f: h5py.File) -> None:
         f.attrs.update(attrs)
         _write_shape(f, shapes[0])
         if len(shapes) > 1:
             _write_shapes(f, shapes, trajectories)
-        _write_trajectory_table(f, trajectories, offsets)
+        _write_trajectory_table(f, trajectories, offsets, multi_shape=len(shapes) > 1)
         _write_chunked(f, S.STATES, states)
         _write_chunked(f, S.ACTIONS, actions)
         _write_chunked(f, S.CLOUDS, _clouds(shapes, trajectories, offsets, states))
+        for name in (S.STATES, S.ACTIONS, S.CLOUDS):
+            f[name].attrs.update({key: _attr(value) for key, value in S.ARRAY_ATTRS[name].items()})
 
     _write_atomically(path, fill)
     return path
@@ -91,7 +93,7 @@ def _root_attrs(shape: Shape, *, seed: int, sim_config: dict[str, Any], collect_
     """The root attributes (:data:`pushdata.format.schema.ROOT_ATTRS`), in their order."""
     return {
         "format": S.FORMAT_NAME,
-        "schema_version": S.SINGLE_SHAPE_VERSION,
+        "schema_version": S.SCHEMA_VERSION,
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "package_version": __version__,
         "seed": int(seed),
@@ -154,15 +156,21 @@ def _fill_shape_group(group: h5py.Group, shape: Shape) -> None:
     group["cloud_body"] = shape.cloud_body
 
 
-def _write_trajectory_table(f: h5py.File, trajectories: Sequence[TrajectoryRecord], offsets: np.ndarray) -> None:
-    """``/trajectories``: state offsets, status, seed and build index of every trajectory."""
+def _write_trajectory_table(f: h5py.File, trajectories: Sequence[TrajectoryRecord], offsets: np.ndarray, *,
+                            multi_shape: bool) -> None:
+    """``/trajectories``: state offsets, status, seed and build index of every trajectory (and its shape)."""
     traj = f.create_group(S.TRAJ_GROUP)
     traj[S.STATE_OFFSETS] = offsets
     traj[S.STATUS] = np.array([t.status for t in trajectories], dtype=S.STATUS_DTYPE)
     traj[S.TRAJ_SEED] = np.array([t.seed for t in trajectories], dtype=np.uint64)
     traj[S.TRAJ_INDEX] = np.array([t.index for t in trajectories], dtype=np.int64)
-    if f.attrs.get("schema_version") != S.SINGLE_SHAPE_VERSION:
+    if multi_shape:
         traj[S.TRAJ_SHAPE] = np.array([t.shape_index for t in trajectories], dtype=np.int32)
+
+
+def _attr(value: str | tuple[str, ...]) -> Any:
+    """An attribute value for h5py: a string, or a list of strings as a variable-length string array."""
+    return value if isinstance(value, str) else np.array(value, dtype=h5py.string_dtype())
 
 
 def _write_atomically(path: Path, fill: Callable[[h5py.File], None]) -> None:

@@ -13,6 +13,7 @@ from pushdata import DatasetError, SchemaVersionError, get_shape
 from pushdata.format import schema as S
 from pushdata.format.loader import load, validate_file
 from pushdata.format.migrate import upgrade_file
+from pushdata.format.reader import Dataset
 from pushdata.format.records import TrajectoryRecord
 from pushdata.format.writer import write_dataset
 from pushdata.planar import clouds_world
@@ -45,7 +46,7 @@ def test_round_trip_is_exact(tmp_path: Path) -> None:
     records = _records()
     ds = load(_write(tmp_path / "d.h5", records))
     assert ds.n_trajectories == 6 and ds.n_transitions == sum(len(r.actions) for r in records)
-    assert ds.shape == SHAPE and ds.seed == 3 and ds.schema_version == S.SINGLE_SHAPE_VERSION
+    assert ds.shape == SHAPE and ds.seed == 3 and ds.schema_version == S.SCHEMA_VERSION == "1.2.0"
     for k, record in enumerate(records):
         states, actions = ds.trajectory(k)
         np.testing.assert_array_equal(states, record.states)
@@ -142,8 +143,7 @@ def _edit(path: Path, name: str, func: object) -> None:
     with h5py.File(path, "a") as f:
         data = f[name][()]
         func(data)  # type: ignore[operator]
-        del f[name]
-        f[name] = data
+        f[name][...] = data  # in place: the dataset keeps its attributes
 
 
 @pytest.mark.parametrize(
@@ -181,6 +181,44 @@ def test_metadata_is_self_describing(tmp_path: Path) -> None:
         assert json.loads(f.attrs["shape"])["name"] == "U"
         assert json.loads(f.attrs["sim_config"]) == json.loads(json.dumps(BOUNDS))
         assert f.attrs["command"] == "pushctl dataset build --shape U"
+
+
+def test_arrays_name_their_columns_units_and_frame(tmp_path: Path) -> None:
+    path = _write(tmp_path / "d.h5")
+    with h5py.File(path, "r") as f:  # plain h5py, as anyone without pushctl reads them
+        assert [c.decode() if isinstance(c, bytes) else c for c in f[S.STATES].attrs["columns"]] == ["x", "y", "theta"]
+        assert list(f[S.ACTIONS].attrs["units"]) == ["index", "rad", "m"]
+        assert f[S.STATES].attrs["frame"] == "world" and list(f[S.CLOUDS].attrs["axes"]) == ["state", "point",
+                                                                                           "coordinate"]
+        for name, expected in S.ARRAY_ATTRS.items():
+            assert set(f[name].attrs) == set(S.ARRAY_ATTR_NAMES) == set(expected)
+            assert len(expected["columns"]) == len(expected["units"]) == f[name].shape[-1]
+            assert len(expected["axes"]) == f[name].ndim
+    assert Dataset(path).array_attrs == S.ARRAY_ATTRS
+
+
+def test_column_attributes_are_optional_before_schema_1_2_and_checked_when_present(tmp_path: Path) -> None:
+    path = _write(tmp_path / "d.h5")
+    with h5py.File(path, "a") as f:
+        for name in S.ARRAY_ATTRS:
+            for key in S.ARRAY_ATTR_NAMES:
+                del f[name].attrs[key]
+        f.attrs["schema_version"] = "1.1.0"
+    assert Dataset(path).array_attrs == {name: {} for name in S.ARRAY_ATTRS}  # an older file: valid without them
+    with h5py.File(path, "a") as f:
+        f.attrs["schema_version"] = S.SCHEMA_VERSION
+    assert any("/states lacks its 'columns' attribute" in p for p in validate_file(str(path)))
+    with h5py.File(path, "a") as f:
+        f.attrs["schema_version"] = "1.0.0"
+        f[S.ACTIONS].attrs["units"] = ["index", "deg", "m"]
+    assert validate_file(str(path)) == ["/actions attribute 'units' is ('index', 'deg', 'm'), expected "
+                                        "('index', 'rad', 'm')"]
+
+
+@pytest.mark.parametrize("name", ["U", "L", "M"])
+def test_shipped_datasets_still_load(name: str) -> None:
+    ds = load(Path(__file__).resolve().parents[2] / "datasets" / f"{name}.h5")  # validates
+    assert ds.schema_version == "1.0.0" and ds.n_trajectories > 0
 
 
 def test_new_files_are_readable_by_others(tmp_path: Path) -> None:

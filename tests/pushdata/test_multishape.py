@@ -30,7 +30,7 @@ def two_shapes(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
 def test_merging_shapes_gives_one_valid_file_whose_rows_carry_their_shape(two_shapes: list[Path],
                                                                            tmp_path: Path) -> None:
     singles = [pushdata.load(p) for p in two_shapes]
-    assert all(ds.schema_version == S.SINGLE_SHAPE_VERSION and not ds.multi_shape for ds in singles)
+    assert all(ds.schema_version == S.SCHEMA_VERSION and not ds.multi_shape for ds in singles)
     out = merge_datasets(two_shapes, tmp_path / "both.h5", multi_shape=True)
     ds = pushdata.load(out)  # validates: per-shape push points, reachability and clouds
     assert ds.schema_version == S.SCHEMA_VERSION and ds.multi_shape
@@ -74,7 +74,8 @@ def test_a_newer_minor_version_is_still_refused(two_shapes: list[Path], tmp_path
     path = tmp_path / "newer.h5"
     path.write_bytes(two_shapes[0].read_bytes())
     with h5py.File(path, "a") as f:
-        f.attrs["schema_version"] = "1.2.0"
+        major, minor, _ = S.parse_version(S.SCHEMA_VERSION)
+        f.attrs["schema_version"] = f"{major}.{minor + 1}.0"
     with pytest.raises(SchemaVersionError, match="newer"):
         pushdata.load(path)
 

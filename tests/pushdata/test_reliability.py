@@ -136,8 +136,10 @@ def test_a_complete_folder_loads_and_validates(tmp_path: Path) -> None:
 
 def test_an_edited_shard_fails_validate_and_merge(tmp_path: Path) -> None:
     paths = _shard_folder(tmp_path / "f")
+    with h5py.File(paths[1], "r") as f:  # a byte inside the stored cloud data, not the file's own structures
+        chunk = f["clouds"].id.get_chunk_info(0)
     data = bytearray(paths[1].read_bytes())
-    data[-200] ^= 0xFF  # same size: only the SHA-256 tells
+    data[chunk.byte_offset + chunk.size // 2] ^= 0xFF  # same size: only the SHA-256 tells
     paths[1].write_bytes(bytes(data))
     assert any("SHA-256" in p for p in validate_file(tmp_path / "f"))
     with pytest.raises(DatasetError, match="SHA-256"):

@@ -51,7 +51,7 @@ def test_checkpoint_folder_contents(trained: dict[str, TrainResult], medium_data
     assert meta["model"]["config"] == {"hidden": [256, 128, 64], "dropout": 0.1, "pose_inputs": True}
     assert meta["shape"] == dataset.shape.to_dict()
     np.testing.assert_allclose(meta["perimeter_points_body"], dataset.shape.perimeter_points_body)
-    assert meta["dataset"]["sha256"] == dataset.sha256 and meta["dataset"]["schema_version"] == "1.0.0"
+    assert meta["dataset"]["sha256"] == dataset.sha256 and meta["dataset"]["schema_version"] == dataset.schema_version
     assert meta["split"]["seed"] == 0 and meta["split"]["validation_trajectories"] == result.validation_trajectories
     assert TrainConfig.from_dict(meta["train"]) == TrainConfig(model="deep", epochs=60, batch_size=32, lr=3e-3, seed=1,
                                                                schedule="plateau")  # resolved: the model's default
