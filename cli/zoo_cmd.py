@@ -134,25 +134,29 @@ def eval_command(
     as_json: bool = typer.Option(False, "--json", help="Print the full report as JSON."),
     plot: Path = typer.Option(None, help="Also plot predicted against simulated poses of 4 evaluated trajectories "
                               "(open-loop rollouts) to this .png/.pdf/.svg."),
+    allow_incomplete: bool = typer.Option(False, help="Evaluate on a shard folder without a manifest (an "
+                                          "interrupted build)."),
 ) -> None:
     """One-step and rolled-out errors of a checkpoint (mean and 95th percentile)."""
     import pushmodels
 
     plot_path = _check_plot_path(plot) if plot is not None else None
     loaded = pushmodels.resolve_checkpoint(checkpoint)
+    opened = None
     if dataset is not None:  # a shape-general model is bound to the dataset's shape; others must match it
         from pushdata import load
         from pushmodels.binding import bind_to_shape, is_shape_general
 
+        opened = load(dataset, allow_incomplete=allow_incomplete)
         if is_shape_general(loaded):
-            loaded = bind_to_shape(loaded, load(dataset, validate=False).shape)
-    report = pushmodels.evaluate(loaded, dataset)
+            loaded = bind_to_shape(loaded, opened.shape)
+    report = pushmodels.evaluate(loaded, opened)
     if plot_path is not None:
         from pushmodels.evaluate import rollouts
         from pushmodels.rollout_plot import plot_rollouts
 
         plot_path.parent.mkdir(parents=True, exist_ok=True)
-        plot_rollouts(rollouts(loaded, dataset, count=4), loaded.shape,
+        plot_rollouts(rollouts(loaded, opened, count=4), loaded.shape,
                       title=f"{loaded.name}: open-loop prediction from the start pose with the recorded pushes "
                             f"({report.split} trajectories)").savefig(plot_path, dpi=110)
     if as_json:

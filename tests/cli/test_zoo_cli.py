@@ -52,3 +52,18 @@ def test_unknown_zoo_name_and_bad_options_are_one_line(small_dataset_path: Path,
     assert "unknown model" in one_error_line(bad)
     assert "does not exist" in one_error_line(runner.invoke(app, ["zoo", "train", "--dataset", "missing.h5"]))
     assert not Path("checkpoints").exists()
+
+
+def test_eval_refuses_an_incomplete_shard_folder_unless_allowed(tmp_path: Path, one_error_line) -> None:
+    from pushdata.collect.build import build_dataset
+    from pushdata.collect.trajectory import CollectConfig
+    from pushdata.shapes import get_shape
+
+    folder = build_dataset(get_shape("U"), tmp_path / "shards", CollectConfig(trajectories=4, steps=3, seed=2,
+                                                                            workers=1), shard_size=2)
+    (folder / "manifest.json").unlink()  # as a killed build leaves it
+    refused = runner.invoke(app, ["zoo", "eval", "deep-U", "--dataset", str(folder)])
+    assert "incomplete" in one_error_line(refused)
+    allowed = runner.invoke(app, ["zoo", "eval", "deep-U", "--dataset", str(folder), "--allow-incomplete", "--json"])
+    assert allowed.exit_code == 0, allowed.output
+    assert json.loads(allowed.stdout)["n_transitions"] == 12
