@@ -16,20 +16,36 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from pushcontrol.reproduce import CellSummary
+__all__ = ["plot_bench", "BenchCell"]
 
-__all__ = ["plot_bench"]
+
+class BenchCell(Protocol):
+    """What the plot reads of a benchmark cell (:class:`pushcontrol.reproduce.CellSummary` is one)."""
+
+    task: str
+    shape: str
+    model: str
+    runs: int
+    successes: int
+    mean_steps: float
+    std_steps: float
+    paper_steps: float
+
+    @property
+    def success_text(self) -> str:
+        """``"k/N"``."""
+        ...
 
 _MODEL_COLOURS = ("#1f4e9c", "#c0392b", "#16a085", "#8e44ad", "#d35400")
 _SHAPE_ROWS = {"U": "U shape", "L": "L shape", "M": "Block M"}
 
 
-def plot_bench(cells: Sequence[CellSummary], *, fig: Figure | None = None, title: str | None = None,
+def plot_bench(cells: Sequence[BenchCell], *, fig: Figure | None = None, title: str | None = None,
                model_names: Mapping[str, str] | None = None) -> Figure:
     """Steps taken per task, shape and model, ours beside the paper's (see the module docstring).
 

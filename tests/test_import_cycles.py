@@ -1,8 +1,8 @@
 """No import cycles between the project's modules, lazy (function-level) imports included.
 
-Every ``import`` statement in every module counts, wherever it is, except those under ``if TYPE_CHECKING:``
-(never executed). ``from package import name`` counts as an import of ``package.name`` when that is a module,
-else of ``package`` itself (its ``__init__``). A cycle means two modules need each other: the layering is wrong.
+Every ``import`` statement in every module counts, wherever it is, those under ``if TYPE_CHECKING:`` too
+(a cycle through type hints still ties two modules together). ``from package import name`` counts as an
+import of ``package.name`` when that is a module, else of ``package`` itself (its ``__init__``). A cycle means two modules need each other: the layering is wrong.
 """
 
 from __future__ import annotations
@@ -25,27 +25,8 @@ def _project_modules() -> dict[str, Path]:
     return modules
 
 
-def _is_type_checking_block(node: ast.AST) -> bool:
-    test = getattr(node, "test", None)
-    return isinstance(node, ast.If) and (
-        (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING")
-        or (isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
-    )
-
-
 def _imports(tree: ast.AST) -> list[ast.Import | ast.ImportFrom]:
-    found: list[ast.Import | ast.ImportFrom] = []
-
-    def visit(node: ast.AST) -> None:
-        if _is_type_checking_block(node):
-            return
-        if isinstance(node, (ast.Import, ast.ImportFrom)):
-            found.append(node)
-        for child in ast.iter_child_nodes(node):
-            visit(child)
-
-    visit(tree)
-    return found
+    return [node for node in ast.walk(tree) if isinstance(node, (ast.Import, ast.ImportFrom))]
 
 
 def _package_of(module: str, path: Path) -> str:
