@@ -2,7 +2,8 @@
 
 Every ``import`` statement in every module counts, wherever it is, those under ``if TYPE_CHECKING:`` too
 (a cycle through type hints still ties two modules together). ``from package import name`` counts as an
-import of ``package.name`` when that is a module, else of ``package`` itself (its ``__init__``). A cycle means two modules need each other: the layering is wrong.
+import of ``package.name`` when that is a module, else of ``package`` itself (its ``__init__``). A cycle
+means two modules need each other: the layering is wrong.
 """
 
 from __future__ import annotations
