@@ -27,19 +27,32 @@ __all__ = ["plot_bench", "BenchCell"]
 class BenchCell(Protocol):
     """What the plot reads of a benchmark cell (:class:`pushcontrol.reproduce.CellSummary` is one)."""
 
-    task: str
-    shape: str
-    model: str
-    runs: int
-    successes: int
-    mean_steps: float
-    std_steps: float
-    paper_steps: float
+    @property
+    def task(self) -> str: ...
 
     @property
-    def success_text(self) -> str:
-        """``"k/N"``."""
-        ...
+    def shape(self) -> str: ...
+
+    @property
+    def model(self) -> str: ...
+
+    @property
+    def runs(self) -> int: ...
+
+    @property
+    def successes(self) -> int: ...
+
+    @property
+    def mean_steps(self) -> float: ...
+
+    @property
+    def std_steps(self) -> float: ...
+
+    @property
+    def paper_steps(self) -> float: ...
+
+    @property
+    def success_text(self) -> str: ...
 
 _MODEL_COLOURS = ("#1f4e9c", "#c0392b", "#16a085", "#8e44ad", "#d35400")
 _SHAPE_ROWS = {"U": "U shape", "L": "L shape", "M": "Block M"}
