@@ -28,7 +28,7 @@ import torch
 from pushdata import ConfigError, DatasetError, Shape, load
 from pushdata.config import check_config_keys
 from pushmodels.base import set_statistics
-from pushmodels.planar import relative_pose
+from pushmodels.planar import mean_point_distance, relative_pose, rotate
 from pushmodels.pointnet import (
     ARC_OFFSETS_M,
     N_VECTOR_COLUMNS,
@@ -37,7 +37,7 @@ from pushmodels.pointnet import (
     shape_tables,
 )
 
-__all__ = ["ShapeGeneralConfig", "ShapeSet", "load_shape_set", "train_shape_general", "point_errors_body",
+__all__ = ["ShapeGeneralConfig", "ShapeSet", "load_shape_set", "train_shape_general",
            "train_pointnet", "finetune_checkpoint", "ShapeGeneralResult", "evaluate_shape_set", "family_warning",
            "EpochRecord"]
 
@@ -194,15 +194,13 @@ def _tensors(data: ShapeSet) -> _Tensors:
     )
 
 
-def _rotate_pairs(values: torch.Tensor, cos: torch.Tensor, sin: torch.Tensor, n_pairs: int | None = None
-                  ) -> torch.Tensor:
+def _rotate_pairs(values: torch.Tensor, angle: torch.Tensor, n_pairs: int | None = None) -> torch.Tensor:
     """Rotate the first ``n_pairs`` ``(x, y)`` column pairs of ``values (B, F)`` (all when None) by per-row angles
-    (``cos``, ``sin`` ``(B,)``); the other columns are copied."""
+    ``(B,)`` (rad, :func:`pushmodels.planar.rotate`); the other columns are copied."""
     width = values.shape[1] if n_pairs is None else 2 * n_pairs
-    x, y = values[:, 0:width:2], values[:, 1:width:2]
     out = values.clone()
-    out[:, 0:width:2] = cos[:, None] * x - sin[:, None] * y
-    out[:, 1:width:2] = sin[:, None] * x + cos[:, None] * y
+    pairs = values[:, :width].reshape(len(values), -1, 2)
+    out[:, :width] = rotate(pairs, angle[:, None]).reshape(len(values), width)
     return out
 
 
@@ -231,21 +229,11 @@ def _mirror_push(push: torch.Tensor) -> torch.Tensor:
     return out
 
 
-def _augment_push(push: torch.Tensor, cos: torch.Tensor, sin: torch.Tensor) -> torch.Tensor:
+def _augment_push(push: torch.Tensor, angle: torch.Tensor) -> torch.Tensor:
     out = push.clone()
     for column in _PUSH_PAIRS:
-        out[:, column:column + 2] = _rotate_pairs(push[:, column:column + 2], cos, sin)
+        out[:, column:column + 2] = _rotate_pairs(push[:, column:column + 2], angle)
     return out
-
-
-def point_errors_body(delta_a: torch.Tensor, delta_b: torch.Tensor, cloud: torch.Tensor) -> torch.Tensor:
-    """Mean distance (m) per row between a per-row cloud ``(B, N, 2)`` moved by two displacements ``(B, 3)``."""
-    d_cos = torch.cos(delta_a[:, 2]) - torch.cos(delta_b[:, 2])
-    d_sin = torch.sin(delta_a[:, 2]) - torch.sin(delta_b[:, 2])
-    px, py = cloud[..., 0], cloud[..., 1]
-    diff_x = d_cos[:, None] * px - d_sin[:, None] * py + (delta_a[:, 0] - delta_b[:, 0])[:, None]
-    diff_y = d_sin[:, None] * px + d_cos[:, None] * py + (delta_a[:, 1] - delta_b[:, 1])[:, None]
-    return torch.linalg.vector_norm(torch.stack([diff_x, diff_y], dim=-1), dim=-1).mean(dim=1)
 
 
 def _predict(model: PointNetDynamics, data: _Tensors, rows: torch.Tensor, shapes: torch.Tensor,
@@ -263,17 +251,14 @@ def _predict(model: PointNetDynamics, data: _Tensors, rows: torch.Tensor, shapes
         flipped[..., 3] = -flipped[..., 3]
         outline = torch.where(mirror[:, None, None], flipped, outline)
     if angle is not None:
-        cos, sin = torch.cos(angle), torch.sin(angle)
-        static = _rotate_pairs(static, cos[local], sin[local], N_VECTOR_COLUMNS // 2)
-        push = _augment_push(push, cos[local], sin[local])
-        m = outline.shape[1]
-        turned = _rotate_pairs(outline[..., :4].reshape(-1, 4), cos.repeat_interleave(m), sin.repeat_interleave(m))
+        static = _rotate_pairs(static, angle[local], N_VECTOR_COLUMNS // 2)
+        push = _augment_push(push, angle[local])
+        turned = rotate(outline[..., :4].reshape(*outline.shape[:2], 2, 2), angle[:, None, None])
         outline = torch.cat([turned.reshape(*outline.shape[:2], 4), outline[..., 4:]], dim=-1)
     embedding = model.encoder(outline, global_)[local]
     out = model.network_batch(static, push, embedding) * model.output_std + model.output_mean
     if angle is not None:  # back to the original body frame
-        out = torch.cat([_rotate_pairs(out[:, :2], torch.cos(-angle)[local], torch.sin(-angle)[local]), out[:, 2:]],
-                        dim=1)
+        out = torch.cat([rotate(out[:, :2], -angle[local]), out[:, 2:]], dim=1)
     if mirror is not None:
         sign = torch.where(mirror[local], -1.0, 1.0)
         out = torch.stack([out[:, 0], out[:, 1] * sign, out[:, 2] * sign], dim=1)
@@ -289,7 +274,7 @@ def _evaluate(model: PointNetDynamics, data: _Tensors, chunk: int = 8192) -> np.
             rows = torch.arange(lo, min(lo + chunk, len(data.delta)))
             shapes = torch.unique(data.shape_index[rows])
             pred = _predict(model, data, rows, shapes, None, None)
-            errors.append(point_errors_body(pred, data.delta[rows], data.cloud[data.shape_index[rows]]))
+            errors.append(mean_point_distance(data.cloud[data.shape_index[rows]], pred, data.delta[rows]))
     return torch.cat(errors).numpy() if errors else np.zeros(0)
 
 
@@ -436,7 +421,7 @@ def _step(model: PointNetDynamics, data: _Tensors, config: ShapeGeneralConfig, r
     angle = torch.rand(len(chosen), generator=generator) * 2 * math.pi if config.rotate else None
     mirror = torch.rand(len(chosen), generator=generator) < 0.5 if config.mirror else None
     pred = _predict(model, data, rows, shapes, angle, mirror)
-    return point_errors_body(pred, data.delta[rows], data.cloud[data.shape_index[rows]]).mean()
+    return mean_point_distance(data.cloud[data.shape_index[rows]], pred, data.delta[rows]).mean()
 
 
 def evaluate_shape_set(model: PointNetDynamics, data: ShapeSet) -> dict[str, dict[str, float]]:

@@ -73,9 +73,8 @@ def test_rotation_augmentation_matches_a_rotated_shape() -> None:
     rows = torch.tensor(static_rows(polygon, arcs))
     rotated = torch.tensor(static_rows(polygon @ rotation.T, arcs))
     n = len(arcs)
-    cos = torch.full((n,), math.cos(angle), dtype=torch.float64)
-    sin = torch.full((n,), math.sin(angle), dtype=torch.float64)
-    assert torch.allclose(_rotate_pairs(rows, cos, sin, N_VECTOR_COLUMNS // 2), rotated, atol=1e-9)
+    turned = _rotate_pairs(rows, torch.full((n,), angle, dtype=torch.float64), N_VECTOR_COLUMNS // 2)
+    assert torch.allclose(turned, rotated, atol=1e-9)
 
 
 def test_mirror_augmentation_matches_a_mirrored_shape_and_push() -> None:
