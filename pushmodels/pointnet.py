@@ -33,6 +33,7 @@ import torch
 from torch import nn
 
 from pushdata import ConfigError, Shape
+from pushdata.shapes.polygon import points_at_arc
 from pushmodels._registry import register_model
 from pushmodels.base import DynamicsModel, set_statistics
 from pushmodels.features import point_index
@@ -58,19 +59,6 @@ N_PUSH_FEATURES = 10
 _GLOBAL_SCALE = (0.01, 0.05)  # m^2 and m: area and radius of gyration are divided by these
 
 
-def _points_at_arc(polygon: np.ndarray, arc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Points and outward normals at arc lengths ``arc`` (m, clockwise from vertex 0, wrapped) of a polygon."""
-    edges = np.roll(polygon, -1, 0) - polygon
-    lengths = np.linalg.norm(edges, axis=1)
-    cumulative = np.concatenate([[0.0], np.cumsum(lengths)])
-    arc = np.mod(arc, cumulative[-1])
-    edge = np.clip(np.searchsorted(cumulative, arc, side="right") - 1, 0, len(edges) - 1)
-    frac = (arc - cumulative[edge]) / lengths[edge]
-    points = polygon[edge] + frac[:, None] * edges[edge]
-    direction = edges[edge] / lengths[edge, None]
-    return points, np.stack([-direction[:, 1], direction[:, 0]], axis=1)
-
-
 def static_rows(polygon: np.ndarray, arcs: np.ndarray) -> np.ndarray:
     """Per-point input rows at arc lengths ``arcs`` (m, clockwise from vertex 0) of a clockwise polygon.
 
@@ -78,10 +66,10 @@ def static_rows(polygon: np.ndarray, arcs: np.ndarray) -> np.ndarray:
     :data:`ARC_OFFSETS_M` around it (body frame, metres), then the free lengths of rays cast outwards at
     :data:`RAY_ANGLES` from the normal (m, see :func:`_ray_lengths`).
     """
-    points, normals = _points_at_arc(polygon, arcs)
+    points, normals = points_at_arc(polygon, arcs)
     columns = [points, normals]
     for offset in ARC_OFFSETS_M:
-        around, _ = _points_at_arc(polygon, arcs + offset)
+        around, _ = points_at_arc(polygon, arcs + offset)
         columns.append(around - points)
     columns.append(_ray_lengths(polygon, points, normals))
     return np.concatenate(columns, axis=1)
@@ -122,7 +110,7 @@ def shape_tables(shape: Shape) -> dict[str, np.ndarray]:
     polygon = np.asarray(shape.polygon_body, dtype=float)
     perimeter = shape.perimeter
     arcs = (np.arange(N_OUTLINE) + 0.5) * perimeter / N_OUTLINE
-    outline_points, outline_normals = _points_at_arc(polygon, arcs)
+    outline_points, outline_normals = points_at_arc(polygon, arcs)
     n_p = shape.n_perimeter
     point_arcs = (np.arange(n_p) + 0.5) * perimeter / n_p  # as the shape's own perimeter table
     x, y = polygon[:, 0], polygon[:, 1]

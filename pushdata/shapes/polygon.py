@@ -17,7 +17,22 @@ __all__ = [
     "convex_decomposition",
     "is_convex",
     "LEGACY_MAX_VERTICES",
+    "points_at_arc",
 ]
+
+
+def points_at_arc(polygon: np.ndarray, arc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points ``(K, 2)`` and outward unit normals at arc lengths ``arc`` ``(K,)`` (m, clockwise from vertex 0,
+    wrapped modulo the perimeter) of a clockwise polygon ``(V, 2)`` (body frame, m)."""
+    edges = np.roll(polygon, -1, 0) - polygon
+    lengths = np.linalg.norm(edges, axis=1)
+    cumulative = np.concatenate([[0.0], np.cumsum(lengths)])
+    arc = np.mod(arc, cumulative[-1])
+    edge = np.clip(np.searchsorted(cumulative, arc, side="right") - 1, 0, len(edges) - 1)
+    frac = (arc - cumulative[edge]) / lengths[edge]
+    points = polygon[edge] + frac[:, None] * edges[edge]
+    direction = edges[edge] / lengths[edge, None]
+    return points, np.stack([-direction[:, 1], direction[:, 0]], axis=1)  # outward for a clockwise polygon
 
 
 def signed_area(vertices: np.ndarray) -> float:

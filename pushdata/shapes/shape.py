@@ -25,7 +25,7 @@ import shapely
 from shapely.geometry import LinearRing, Polygon
 
 from pushdata.errors import ShapeError, unknown_name_message
-from pushdata.shapes.polygon import orient_clockwise, polygon_centroid, signed_area
+from pushdata.shapes.polygon import orient_clockwise, points_at_arc, polygon_centroid, signed_area
 
 __all__ = [
     "Shape",
@@ -287,16 +287,8 @@ def _clean_polygon(name: str, vertices: Any) -> np.ndarray:
 
 def _perimeter_table(polygon: np.ndarray, n_points: int) -> tuple[np.ndarray, np.ndarray]:
     """Points at arc lengths ``(k + 0.5) P / n`` clockwise from vertex 0, with outward edge normals."""
-    edges = np.roll(polygon, -1, 0) - polygon
-    lengths = np.linalg.norm(edges, axis=1)
-    cumulative = np.concatenate([[0.0], np.cumsum(lengths)])
-    arc = (np.arange(n_points) + 0.5) * cumulative[-1] / n_points
-    edge_index = np.clip(np.searchsorted(cumulative, arc, side="right") - 1, 0, len(edges) - 1)
-    frac = (arc - cumulative[edge_index]) / lengths[edge_index]
-    points = polygon[edge_index] + frac[:, None] * edges[edge_index]
-    direction = edges[edge_index] / lengths[edge_index, None]
-    normals = np.stack([-direction[:, 1], direction[:, 0]], axis=1)  # outward for a clockwise polygon
-    return points, normals
+    total = np.cumsum(np.linalg.norm(np.roll(polygon, -1, 0) - polygon, axis=1))[-1]  # cumsum, not sum: the same bits
+    return points_at_arc(polygon, (np.arange(n_points) + 0.5) * total / n_points)
 
 
 def _reachable_points(
