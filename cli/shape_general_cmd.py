@@ -14,20 +14,27 @@ from __future__ import annotations
 import shlex
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import typer
 
 from pushctl._progress import progress_bar
+
+if TYPE_CHECKING:
+    from pushmodels.shape_general import ShapeGeneralConfig
 
 
 def _command() -> str:
     return "pushctl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else ""
 
 
-def _config(epochs: int | None, lr: float | None, seed: int, threads: int | None, *, finetuning: bool) -> object:
+def _config(epochs: int | None, lr: float | None, seed: int, threads: int | None, *,
+            finetuning: bool) -> ShapeGeneralConfig:
     from pushmodels.shape_general import ShapeGeneralConfig
 
-    options: dict[str, object] = {"seed": seed, "threads": threads}
+    options: dict[str, Any] = {"seed": seed}
+    if threads is not None:  # else the config's default, one thread
+        options["threads"] = threads
     if epochs is not None:
         options["epochs"] = epochs
     if lr is not None:
@@ -35,7 +42,7 @@ def _config(epochs: int | None, lr: float | None, seed: int, threads: int | None
     if finetuning:  # one shape: every batch is that shape; a gentler schedule
         options.update(shapes_per_batch=1, pushes_per_shape=64, validation_shapes=0.0,
                        epochs=options.get("epochs", 200), learning_rate=options.get("learning_rate", 1e-3))
-    return ShapeGeneralConfig(**options)  # type: ignore[arg-type]
+    return ShapeGeneralConfig(**options)
 
 
 def train_shape_general(dataset: Path, out: Path | None, epochs: int | None, lr: float | None, seed: int,
@@ -45,8 +52,8 @@ def train_shape_general(dataset: Path, out: Path | None, epochs: int | None, lr:
 
     config = _config(epochs, lr, seed, threads, finetuning=False)
     target = out or Path("checkpoints") / "pointnet-any"
-    with progress_bar("pointnet (all shapes)", total=config.epochs) as bar:  # type: ignore[attr-defined]
-        result = train_pointnet([dataset], target, config, command=_command(), overwrite=overwrite,  # type: ignore[arg-type]
+    with progress_bar("pointnet (all shapes)", total=config.epochs) as bar:
+        result = train_pointnet([dataset], target, config, command=_command(), overwrite=overwrite,
                                 callback=lambda r: bar.advance(info=f"train {r.train_loss * 1e3:.2f} mm  "
                                                                     f"unseen shapes {r.val_loss * 1e3:.2f} mm"))
     best = min(r.val_loss for r in result.history)
@@ -61,7 +68,7 @@ def finetune_command(
     epochs: int = typer.Option(None, help="Epochs (default 200)."),
     lr: float = typer.Option(None, help="Peak learning rate (default 1e-3)."),
     seed: int = typer.Option(0, help="Seed of the split, the batches and the augmentations."),
-    threads: int = typer.Option(None, help="torch CPU threads."),
+    threads: int = typer.Option(None, help="torch CPU threads (default 1)."),
     overwrite: bool = typer.Option(False, help="Replace an existing checkpoint folder."),
 ) -> None:
     """Adapt a shape-general model to one shape with a few hundred of its pushes."""
@@ -78,8 +85,8 @@ def finetune_command(
         raise CheckpointError(f"{loaded.name!r} is a per-shape {loaded.model.model_name!r} model; only "
                               "shape-general models (pointnet) are fine-tuned. Train a per-shape model with "
                               "`pushctl zoo train` instead.")
-    with progress_bar(f"fine-tuning {loaded.name}", total=config.epochs) as bar:  # type: ignore[attr-defined]
-        result = finetune_checkpoint(loaded, dataset, out, config, command=_command(),  # type: ignore[arg-type]
+    with progress_bar(f"fine-tuning {loaded.name}", total=config.epochs) as bar:
+        result = finetune_checkpoint(loaded, dataset, out, config, command=_command(),
                                      overwrite=overwrite,
                                      callback=lambda r: bar.advance(info=f"held-out {r.val_loss * 1e3:.2f} mm"))
     best = min(r.val_loss for r in result.history)
