@@ -20,7 +20,7 @@ from torch import nn
 
 from pushdata.errors import ConfigError
 from pushmodels.features import point_index
-from pushmodels.planar import compose
+from pushmodels.planar import compose, mean_point_distance
 
 __all__ = ["TabulatedDisplacement"]
 
@@ -112,8 +112,6 @@ class TabulatedDisplacement(nn.Module):
             approx = self.displacement(action)
         cloud = torch.tensor(self.shape.cloud_body, dtype=torch.float32)
         zero = torch.zeros_like(exact)
-        from pushmodels.planar import mean_point_distance
-
         error = mean_point_distance(cloud, compose(zero, exact), compose(zero, approx))
         return {"max_point_error_m": float(error.max()), "mean_point_error_m": float(error.mean()),
                 "max_rotation_error_rad": float((exact[:, 2] - approx[:, 2]).abs().max())}
