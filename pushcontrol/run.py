@@ -51,6 +51,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+import weakref
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -117,7 +118,8 @@ class RunConfig:
             (:mod:`pushcontrol.navigation`); the field is built only for tasks with obstacles.
         tabulate: for an SE(2)-invariant model (``geo``, ``pointnet``), plan with its displacements tabulated
             over the planner's action bounds (:class:`pushmodels.tabulated.TabulatedDisplacement`, built once
-            per run, about a second): several times faster planning, within 0.01 mm mean interpolation error.
+            per model and bounds, about a second): plans 3-7x faster than with the network, at 0.02 mm mean
+            interpolation error (geo-U, BENCHMARKS.md).
     """
 
     mppi: MPPIConfig = field(default_factory=default_mppi_config)
@@ -384,12 +386,21 @@ def _check_model_shape(model: Any, shape: Any) -> None:
         raise TaskError(f"the model was built for shape {model_shape.name!r}, the simulator pushes {shape.name!r}.")
 
 
+_TABLES: weakref.WeakKeyDictionary[Any, dict[ActionBounds, Any]] = weakref.WeakKeyDictionary()
+
+
 def _tabulated(model: Any, bounds: ActionBounds) -> Any:
-    """``model``'s displacements tabulated over the planner's bounds (refused for a model that is not invariant)."""
+    """``model``'s displacements tabulated over the planner's bounds (refused for a model that is not invariant).
+
+    Built once per model and bounds and kept while the model lives, so a series of runs pays for it once.
+    """
     from pushmodels.tabulated import TabulatedDisplacement
 
-    return TabulatedDisplacement(model, max_phi=bounds.max_phi, min_push_length=bounds.min_push_length,
-                                 max_push_length=bounds.max_push_length)
+    tables = _TABLES.setdefault(model, {})
+    if bounds not in tables:
+        tables[bounds] = TabulatedDisplacement(model, max_phi=bounds.max_phi, min_push_length=bounds.min_push_length,
+                                               max_push_length=bounds.max_push_length)
+    return tables[bounds]
 
 
 def _planner_bounds(sim_bounds: ActionBounds, config: RunConfig) -> ActionBounds:

@@ -6,8 +6,8 @@ on a grid (``n_p x n_phi x n_l`` pushes, a few hundred thousand rows: under a se
 query by bilinear interpolation in ``(phi, l)`` at the push point ``p``: MPPI's ``K x T`` predictions per plan
 then cost a gather and a few multiply-adds instead of a network pass. The interpolation error is measured
 against the network (:meth:`TabulatedDisplacement.max_error`; ``BENCHMARKS.md``); use it where that error is
-small against the model's own error (the table's is well under 0.1 mm of cloud-point error with the defaults
-for ``geo`` and ``pointnet``).
+small against the model's own error (the table's mean is 0.01-0.02 mm of cloud-point error, its largest
+0.2-0.5 mm, with the defaults for ``geo-U``, ``geo-M`` and ``pointnet-any`` on M).
 """
 
 from __future__ import annotations
