@@ -27,7 +27,6 @@ from pushctl._errors import user_errors
 from pushctl._progress import progress_bar
 from pushctl._tables import print_table
 from pushdata.errors import ConfigError
-from pushdata.shapes import list_shapes
 
 if TYPE_CHECKING:
     from pushcontrol.reproduce import RunRecord
@@ -134,10 +133,6 @@ def run_command(
         check_output_file(render, (".gif", ".mp4"), "an animation")
     if plot is not None:
         check_output_file(plot, FIGURE_SUFFIXES, "a plot")
-    if checkpoint is None and shape is not None and shape not in list_shapes():
-        raise ConfigError(f"the zoo has no pretrained model for shape {shape!r} (it covers "
-                          f"{', '.join(list_shapes())}); train one with `pushctl zoo train --model {model} "
-                          "--dataset <a dataset of this shape>` and pass its folder with --checkpoint.")
     _set_threads(threads)
     config = _run_config(strategy, samples, horizon, lambda_, device, start_noise, angle_noise, tabulate)
     camera = CameraConfig(fps=fps, frames_per_push=frames_per_push)

@@ -427,12 +427,18 @@ def load_dynamics(
     from pushmodels.checkpoint import shapes_match
 
     if checkpoint is None:
-        name = f"{model}-{shape if shape is not None else 'U'}"
         wanted = get_shape(shape) if shape is not None else None
+        name = f"{model}-{wanted.name if wanted is not None else 'U'}"
         zoo = {record["name"] for record in list_pretrained()}
         if name not in zoo and f"{model}-any" in zoo:  # a shape-general zoo model, bound to this shape
             general = resolve_checkpoint(f"{model}-any", device=device)
             return bind_to_shape(general, wanted or get_shape("U")).model, f"{model}-any"
+        if name not in zoo and wanted is not None and any(n.startswith(f"{model}-") for n in zoo):
+            raise CheckpointError(
+                f"the zoo has no pretrained model for shape {wanted.name!r} ({model}); train one with `pushctl zoo "
+                f"train --model {model} --dataset <a dataset of this shape>` and pass its folder with --checkpoint, "
+                "or use the shape-general `--model pointnet` (pointnet-any)."
+            )
         dynamics = load_pretrained(name, device=device)
         if wanted is not None and not shapes_match(dynamics.shape, wanted):
             raise CheckpointError(f"zoo model {name!r} was trained for another geometry than shape {shape!r}.")

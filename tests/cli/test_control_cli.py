@@ -102,3 +102,12 @@ def test_json_output_stays_valid_json_with_pictures(tmp_path: Path) -> None:
     records = json.loads(result.stdout)
     assert len(records) == 1 and records[0]["success"]
     assert (tmp_path / "p.png").exists() and "wrote" in result.stderr
+
+
+def test_a_user_shape_runs_with_the_shape_general_zoo_model(tmp_path: Path) -> None:
+    part = tmp_path / "part.json"
+    part.write_text('{"name": "part", "units": "mm", "vertices": [[0, 0], [120, 0], [120, 40], [60, 90], [0, 40]]}')
+    result = runner.invoke(app, ["control", "run", "--task", "forward", "--shape", str(part), "--model", "pointnet",
+                                 "--samples", "256", "--horizon", "2", "--quiet"])
+    assert result.exit_code == 0, result.output
+    assert "forward part pointnet-any: 1/1 runs reached the goal" in result.stdout
