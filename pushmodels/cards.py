@@ -106,7 +106,7 @@ def model_card(meta: dict[str, Any], *, name: str) -> str:
     if meta.get("shape_general"):  # one model for any shape: its own card
         from pushmodels.cards_general import shape_general_card
 
-        return shape_general_card(meta, name=name, front_matter=front_matter)
+        return shape_general_card(meta, name=name, front_matter=front_matter, license=LICENSE, tags=MODEL_TAGS)
     model = meta.get("model") or {}
     shape = meta.get("shape") or {}
     metrics = meta.get("metrics") or {}

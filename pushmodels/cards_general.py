@@ -12,8 +12,6 @@ from typing import Any
 
 __all__ = ["shape_general_card"]
 
-_TAGS = ["robotics", "pushing", "planar-pushing", "pybullet", "franka-panda", "dynamics-model", "pointnet",
-         "zero-shot", "pytorch", "safetensors"]
 
 
 def _datasets_digest(datasets: list[dict[str, Any]]) -> str:
@@ -21,8 +19,10 @@ def _datasets_digest(datasets: list[dict[str, Any]]) -> str:
     return hashlib.sha256("".join(str(d.get("sha256")) for d in datasets).encode()).hexdigest()
 
 
-def shape_general_card(meta: dict[str, Any], *, name: str, front_matter: Any) -> str:
-    """The card text of shape-general checkpoint ``name`` (``front_matter`` renders the YAML header)."""
+def shape_general_card(meta: dict[str, Any], *, name: str, front_matter: Any, license: str,
+                       tags: tuple[str, ...]) -> str:
+    """The card text of shape-general checkpoint ``name``; :mod:`pushmodels.cards` passes its YAML writer, license
+    and tags (so this module does not import it back)."""
     model, metrics = meta.get("model") or {}, meta.get("metrics") or {}
     family, train = meta.get("shape_general") or {}, meta.get("train") or {}
     datasets, split = meta.get("datasets") or [], meta.get("split") or {}
@@ -35,7 +35,8 @@ def shape_general_card(meta: dict[str, Any], *, name: str, front_matter: Any) ->
                         "name": f"zero-shot mean point error over {len(evaluation['unseen_shapes'])} unseen shapes",
                         "value": evaluation["zero_shot_mean_mm"]})
     header = {
-        "license": "mit", "library_name": "pushctl", "pipeline_tag": "robotics", "tags": _TAGS,
+        "license": license, "library_name": "pushctl", "pipeline_tag": "robotics",
+        "tags": [*tags, "pointnet", "zero-shot"],
         "model-index": [{"name": name, "results": [{
             "task": {"type": "robotics", "name": "planar pushing dynamics of unseen shapes (one-step pose prediction)"},
             "dataset": {"type": "pushctl/family", "name": f"{len(split.get('validation_shapes', []))} generated shapes "

@@ -3,14 +3,13 @@
     python scripts/model_cards.py                       # every zoo checkpoint
     python scripts/model_cards.py checkpoints/deep-U    # any checkpoint folder
 
-Only README.md is written: the weights, config.json, history.csv and loss.png stay as they are. Zoo models
-trained on several datasets (shape-general ones such as pointnet-any) keep their hand-written cards.
+Only README.md is written: the weights, config.json, history.csv and loss.png stay as they are. Shape-general
+checkpoints (pointnet-any) get their own card (:mod:`pushmodels.cards_general`).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from pushmodels.checkpoint import write_model_card
@@ -23,10 +22,6 @@ def main() -> None:
     given = parser.parse_args().folders
     folders = given or [Path(r["path"]) for r in list_pretrained(root=ZOO_DIR)]
     for folder in folders:
-        meta = json.loads((folder / "config.json").read_text(encoding="utf-8"))
-        if not given and "dataset" not in meta:
-            print(f"kept {folder / 'README.md'}: trained on several datasets, its card is written by hand")
-            continue
         print(f"wrote {write_model_card(folder)}")
 
 

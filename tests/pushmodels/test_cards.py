@@ -46,9 +46,6 @@ def test_every_zoo_checkpoint_has_a_card_that_matches_its_config(name: str) -> N
     text = (folder / "README.md").read_text()
     front = _front(text)
     assert front["license"] == "mit" and front["library_name"] == "pushctl" and "robotics" in front["tags"]
-    if "dataset" not in meta:  # trained on many datasets (a shape-general model): its card is written by hand
-        assert front["model-index"][0]["name"] == name and "training_data" in front
-        return
     if meta.get("shape_general"):  # trained on many files: one digest over theirs
         from pushmodels.cards_general import _datasets_digest
 
