@@ -36,9 +36,10 @@ from pushmodels.pointnet import (
     push_features,
     shape_tables,
 )
+from pushmodels.train import _Best, _torch_threads
 
 __all__ = ["ShapeGeneralConfig", "ShapeSet", "load_shape_set", "train_shape_general",
-           "train_pointnet", "finetune_checkpoint", "ShapeGeneralResult", "evaluate_shape_set", "family_warning",
+           "train_pointnet", "finetune_checkpoint", "ShapeGeneralResult", "evaluate_shape_set",
            "EpochRecord"]
 
 
@@ -351,10 +352,7 @@ def train_shape_general(
     generator = torch.Generator().manual_seed(int(config.seed))
     train_ids, val_ids = _split_shapes(len(data.shapes), config.validation_shapes, rng)
     train_data, val_data = data.subset(train_ids), data.subset(val_ids) if val_ids else None
-    previous_threads = torch.get_num_threads()
-    if config.threads:
-        torch.set_num_threads(config.threads)
-    try:
+    with _torch_threads(config.threads):
         if model is None:
             torch.manual_seed(int(config.seed))
             model = PointNetDynamics(train_data.shapes[0], **config.model)
@@ -367,8 +365,6 @@ def train_shape_general(
         if fresh:
             _fit_statistics(model, train_t, config)
         history = _fit(model, train_t, val_t, config, rng, generator, progress)
-    finally:
-        torch.set_num_threads(previous_threads)
     split = {"train_shapes": [s.name for s in train_data.shapes],
              "validation_shapes": [s.name for s in val_data.shapes] if val_data is not None else []}
     return model.eval(), history, split
@@ -384,7 +380,7 @@ def _fit(model: PointNetDynamics, train_t: _Tensors, val_t: _Tensors | None, con
     schedule = torch.optim.lr_scheduler.OneCycleLR(optimizer, max_lr=config.learning_rate,
                                                    total_steps=config.epochs * steps_per_epoch, pct_start=0.15)
     history: list[EpochRecord] = []
-    best = (math.inf, {k: v.clone() for k, v in model.state_dict().items()})
+    best = _Best(keep_weights=True)
     start = time.perf_counter()
     for epoch in range(1, config.epochs + 1):
         model.train()
@@ -397,14 +393,13 @@ def _fit(model: PointNetDynamics, train_t: _Tensors, val_t: _Tensors | None, con
             schedule.step()
             losses.append(float(loss.detach()))
         val = float(_evaluate(model, val_t).mean()) if val_t is not None else float(np.mean(losses))
-        if val < best[0]:
-            best = (val, {k: v.clone() for k, v in model.state_dict().items()})
+        best.update(model, val, epoch)
         record = EpochRecord(epoch, float(np.mean(losses)), val, float(schedule.get_last_lr()[0]),
                              time.perf_counter() - start)
         history.append(record)
         if progress:
             progress(record)
-    model.load_state_dict(best[1])
+    best.restore(model)
     return history
 
 
@@ -437,10 +432,6 @@ def evaluate_shape_set(model: PointNetDynamics, data: ShapeSet) -> dict[str, dic
 
 
 # ---------------------------------------------------------------------- checkpoints
-FAMILY_TOLERANCE = 0.15
-"""How far (relative) a shape's size or aspect may leave the training family's range before a warning."""
-
-
 def _family_record(shapes: Sequence[Shape]) -> dict[str, Any]:
     extents = np.array([s.extent for s in shapes])
     sizes = extents.max(1)
@@ -448,22 +439,6 @@ def _family_record(shapes: Sequence[Shape]) -> dict[str, Any]:
     return {"label": "any", "n_shapes": len(shapes), "size_range_m": [float(sizes.min()), float(sizes.max())],
             "aspect_range": [float(aspects.min()), float(aspects.max())],
             "area_range_m2": [float(min(s.area for s in shapes)), float(max(s.area for s in shapes))]}
-
-
-def family_warning(meta: dict[str, Any], shape: Shape) -> str | None:
-    """A sentence when ``shape`` lies outside the size, aspect or area range the model was trained on."""
-    family = meta.get("shape_general") or {}
-    checks = (("size", float(shape.extent.max()), family.get("size_range_m"), "m"),
-              ("aspect ratio", float(shape.extent.max() / shape.extent.min()), family.get("aspect_range"), ""),
-              ("area", float(shape.area), family.get("area_range_m2"), "m^2"))
-    outside = []
-    for what, value, bounds, unit in checks:
-        if bounds and not (bounds[0] * (1 - FAMILY_TOLERANCE) <= value <= bounds[1] * (1 + FAMILY_TOLERANCE)):
-            outside.append(f"{what} {value:.3g}{unit and ' ' + unit} (trained on {bounds[0]:.3g}..{bounds[1]:.3g})")
-    if not outside:
-        return None
-    return (f"shape {shape.name!r} lies outside the shapes this model was trained on: {'; '.join(outside)}; "
-            "its predictions may be poor: fine-tune it with `pushctl zoo finetune`.")
 
 
 def _history_csv(history: Sequence[EpochRecord]) -> bytes:
@@ -476,7 +451,7 @@ def save_shape_general(model: PointNetDynamics, out_dir: str | Path, *, data: Sh
                        history: Sequence[EpochRecord], split: dict[str, Any], command: str = "",
                        finetuned_from: str | None = None, overwrite: bool = False) -> Path:
     """Write a ``pointnet`` checkpoint folder (weights, config.json with the family, history, loss curve, card)."""
-    from pushmodels.checkpoint import checkpoint_meta, save_checkpoint
+    from pushmodels.checkpoint import HISTORY_FILE, LOSS_PLOT_FILE, checkpoint_meta, save_checkpoint
     from pushmodels.plots import loss_curve_png
 
     best = min(history, key=lambda r: r.val_loss)
@@ -490,8 +465,8 @@ def save_shape_general(model: PointNetDynamics, out_dir: str | Path, *, data: Sh
         metrics={"best_val_loss_m": best.val_loss, "best_epoch": best.epoch, "epochs_run": len(history),
                  "final_train_loss_m": history[-1].train_loss, "train_time_s": history[-1].seconds},
     )
-    extra = {"history.csv": _history_csv(history),
-             "loss.png": loss_curve_png([r.train_loss for r in history], [r.val_loss for r in history],
+    extra = {HISTORY_FILE: _history_csv(history),
+             LOSS_PLOT_FILE: loss_curve_png([r.train_loss for r in history], [r.val_loss for r in history],
                                         title=f"pointnet: training and validation ({len(data.shapes)} shapes)")}
     return save_checkpoint(model, out_dir, meta, extra_files=extra, overwrite=overwrite)
 
@@ -517,14 +492,9 @@ def finetune(model: PointNetDynamics, dataset: str | Path, config: ShapeGeneralC
                         data.action[is_val], data.delta[is_val])
     bound = model.for_shape(data.shapes[0])
     generator = torch.Generator().manual_seed(int(config.seed))
-    previous_threads = torch.get_num_threads()
-    if config.threads:
-        torch.set_num_threads(config.threads)
-    try:
+    with _torch_threads(config.threads):
         torch.manual_seed(int(config.seed))
         history = _fit(bound, _tensors(train_part), _tensors(val_part), config, rng, generator, progress)
-    finally:
-        torch.set_num_threads(previous_threads)
     split = {"validation_trajectories": sorted(int(t) for t in held)}
     return bound.eval(), history, split, data
 

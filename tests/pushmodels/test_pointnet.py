@@ -12,7 +12,7 @@ import torch
 from pushdata import get_shape
 from pushdata.shapes.generate import random_shapes
 from pushmodels import load_checkpoint
-from pushmodels.binding import bind_to_shape
+from pushmodels.binding import bind_to_shape, family_warning
 from pushmodels.errors import CheckpointError
 from pushmodels.pointnet import N_VECTOR_COLUMNS, PointNetDynamics, push_features, shape_tables, static_rows
 from pushmodels.shape_general import (
@@ -21,7 +21,6 @@ from pushmodels.shape_general import (
     _mirror_static,
     _rotate_pairs,
     evaluate_shape_set,
-    family_warning,
     finetune,
     load_shape_set,
     save_shape_general,
