@@ -40,10 +40,9 @@ class TransitionArrays:
 def read_transitions(dataset: DatasetLike) -> TransitionArrays:
     """All valid transitions of an opened dataset of one shape, without clouds; refuses an empty dataset and a
     multi-shape one (a per-shape model would mix the shapes' push points)."""
-    shapes = getattr(dataset, "shapes", [dataset.shape])
-    if len(shapes) > 1:
-        raise DatasetError(f"{str(dataset.path)!r} holds {len(shapes)} shapes; per-shape models learn one shape: "
-                           "train the shape-general model (`pushctl zoo train --model pointnet`) on it, or a "
+    if len(dataset.shapes) > 1:
+        raise DatasetError(f"{str(dataset.path)!r} holds {len(dataset.shapes)} shapes; per-shape models learn one "
+                           "shape: train the shape-general model (`pushctl zoo train --model pointnet`) on it, or a "
                            "dataset of one shape.")
     t = dataset.transitions(clouds=False)
     if len(t) == 0:

@@ -138,6 +138,17 @@ def _resolve(
     return dataset, arrays, "all"
 
 
+def _bound(checkpoint: str | Path | Checkpoint, dataset: str | Path | DatasetLike | None,
+           device: str | None) -> tuple[Checkpoint, str | Path | DatasetLike | None]:
+    """The loaded checkpoint, bound to the dataset's shape when it is shape-general (the dataset then opened)."""
+    if not isinstance(checkpoint, Checkpoint):
+        checkpoint = load_checkpoint(checkpoint, device=device)
+    if dataset is not None and is_shape_general(checkpoint):  # one set of weights for any shape: bind it
+        dataset = load_dataset(dataset) if isinstance(dataset, (str, Path)) else dataset
+        checkpoint = bind_to_shape(checkpoint, dataset.shape)
+    return checkpoint, dataset
+
+
 def _rollouts(checkpoint: Checkpoint, arrays: TransitionArrays, batch_size: int) -> tuple[dict, dict, dict]:
     """Open-loop rollouts of every trajectory from its first state (the run of consecutive steps from it)."""
     order = np.lexsort((arrays.step, arrays.trajectory))
@@ -198,11 +209,7 @@ def evaluate(
         CheckpointError: the checkpoint cannot be loaded, or the dataset is of another shape.
         DatasetError: the dataset is missing or changed since training.
     """
-    if not isinstance(checkpoint, Checkpoint):
-        checkpoint = load_checkpoint(checkpoint, device=device)
-    if dataset is not None and is_shape_general(checkpoint):  # one set of weights for any shape: bind it
-        dataset = load_dataset(dataset) if isinstance(dataset, (str, Path)) else dataset
-        checkpoint = bind_to_shape(checkpoint, dataset.shape)
+    checkpoint, dataset = _bound(checkpoint, dataset, device)
     dataset, arrays, split = _resolve(checkpoint, dataset)
     pred = checkpoint.model.predict(arrays.state, arrays.action, batch_size=batch_size, check=True)
     cloud = checkpoint.shape.cloud_body
@@ -303,8 +310,7 @@ def rollouts(
 
     if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
         raise ConfigError(f"count={count!r} must be a positive number of trajectories.")
-    if not isinstance(checkpoint, Checkpoint):
-        checkpoint = load_checkpoint(checkpoint, device=device)
+    checkpoint, dataset = _bound(checkpoint, dataset, device)
     _, arrays, _ = _resolve(checkpoint, dataset)
     cloud = checkpoint.shape.cloud_body
     results = []

@@ -26,7 +26,6 @@ ROOT = Path(__file__).resolve().parents[1]
 def main() -> None:
     import torch
 
-    from pushdata import load
     from pushmodels.checkpoint import load_checkpoint, write_model_card
     from pushmodels.shape_general import ShapeGeneralConfig, evaluate_shape_set, finetune, load_shape_set
 
@@ -44,9 +43,10 @@ def main() -> None:
         tune_path = ROOT / "datasets" / "finetune" / f"{name}.h5"
         test = load_shape_set([test_path])
         zero = evaluate_shape_set(checkpoint.model.for_shape(test.shapes[0]), test)[name]
-        tuned_model, _, _, _ = finetune(checkpoint.model, tune_path, config)
-        tuned = evaluate_shape_set(tuned_model.for_shape(test.shapes[0]), test)[name]
-        rows.append({"shape": name, "test_set": f"datasets/test/{name}-test.h5", "test_sha256": load(test_path).sha256,
+        tuned_model, _, _, _ = finetune(checkpoint.model, tune_path, config)  # bound to the shape already
+        tuned = evaluate_shape_set(tuned_model, test)[name]
+        rows.append({"shape": name, "test_set": f"datasets/test/{name}-test.h5",
+                     "test_sha256": test.sources[0]["sha256"],
                      "transitions": zero["n"], "zero_shot_mean_mm": round(zero["mean_mm"], 3),
                      "zero_shot_p95_mm": round(zero["p95_mm"], 3), "finetuned_mean_mm": round(tuned["mean_mm"], 3),
                      "finetuned_p95_mm": round(tuned["p95_mm"], 3)})
