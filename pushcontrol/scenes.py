@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from pushcontrol.field import CostToGo, FieldConfig
+from pushcontrol.field import CostToGo, FieldConfig, build_field
 from pushcontrol.navigation import task_field
 from pushcontrol.run import RunConfig, RunResult, run_seed, run_task
 from pushdata.errors import ConfigError, TaskError
@@ -101,8 +101,8 @@ def random_scene(shape: Shape, seed: int, index: int, config: SceneConfig | None
         task = _draw(rng, config, f"scene-{seed}-{index}")
         if task is None or not _clear(task, shape, config.clearance):
             continue
-        cost_to_go = task_field(task, shape, field, region)
-        if cost_to_go.config != field or not cost_to_go.reachable(task.start):
+        cost_to_go = build_field(task, shape, field, workspace=region)  # the full margins only: one build a draw
+        if not cost_to_go.reachable(task.start):
             continue  # connected only with a smaller margin than the field's: too tight for a benchmark
         if _detour(cost_to_go, task) < config.min_detour:
             continue
@@ -172,11 +172,11 @@ def run_scenes(shapes: Sequence[str], models: Sequence[str], count: int, seed: i
         tasks = random_scenes(shape, count, seed, scene, field=field_config)
         with PushSim(shape) as sim:
             workspace = sim.config.workspace
-            for model_name in models:
-                dynamics = loader(model_name, shape_name)
-                for i, task in enumerate(tasks):
-                    cost_to_go = task_field(task, shape, field_config, workspace)  # built when the scene was drawn
-                    field_seconds = cost_to_go.build_seconds
+            dynamics_of = {model_name: loader(model_name, shape_name) for model_name in models}
+            for i, task in enumerate(tasks):
+                cost_to_go = task_field(task, shape, field_config, workspace)  # once per scene, for every model
+                field_seconds = cost_to_go.build_seconds
+                for model_name, dynamics in dynamics_of.items():
                     config = dataclasses.replace(run, mppi=dataclasses.replace(run.mppi, seed=run_seed(seed, i)))
                     result = run_task(task, dynamics, sim, config)
                     record = SceneRecord(shape_name, model_name, i, result.success, result.reason, result.steps,
@@ -188,6 +188,7 @@ def run_scenes(shapes: Sequence[str], models: Sequence[str], count: int, seed: i
                         kept.setdefault(f"{model_name}-{shape_name}", []).append((task, result, cost_to_go))
                     if progress is not None:
                         progress(record)
+    records.sort(key=lambda r: (shapes.index(r.shape), models.index(r.model), r.scene))
     return records, kept
 
 
