@@ -111,8 +111,9 @@ def goal_distance(points_h: torch.Tensor, state: torch.Tensor, goal: torch.Tenso
     """Mean distance (m) between body points placed at ``state`` and at ``goal``: the planner's fast form.
 
     The same quantity as :func:`pushmodels.planar.mean_point_distance` (equal to rounding; a test checks it),
-    written for the MPPI hot path as one batched ``(K, 2, 3) @ (3, N)`` product and a square root: about 4x
-    faster on a CPU than the kernel's differentiable form (``vector_norm``, whose gradient is 0 at 0), which
+    written for the MPPI hot path as one batched ``(K, 2, 3) @ (3, N)`` product and a square root: 2x faster
+    on a CPU (1.3 against 2.6 ms for K = 3000 and U's 64 points, one thread, 2026-12-15) than the kernel's
+    differentiable form (``vector_norm``, whose gradient is 0 at 0), which
     the training loss needs bit for bit. The closed-loop results depend on these exact numbers.
 
     Args:

@@ -24,8 +24,9 @@ The lookups (:meth:`CostToGo.detour_torch`, :meth:`CostToGo.value_torch`) are tr
 the ``(headings + 1, ny, nx)`` grid, the heading axis closed periodically), batched over ``(K, 3)`` poses.
 
 Cost (measured on the shared 2-core development machine, one torch thread): the default 5 mm x 24 headings
-grid over the whole workspace is 141 x 101 x 24 = 342k configurations and builds in 0.8-1.3 s (means over 30
-random scenes per shape; up to 2.4 s under heavy load), both Dijkstra runs included; a lookup of 3000 poses
+grid over the whole workspace is 141 x 101 x 24 = 342k configurations and builds in 0.4-0.6 s in a quiet hour
+and 1.0-1.3 s under load (means over 30 random scenes per shape; up to 2.4 s under heavy load), both Dijkstra
+runs included; a lookup of 3000 poses
 takes about 0.7 ms, and an MPPI step (K = 3000, T = 4, deep models) with the field takes 1.03-1.15x as long as
 without it (BENCHMARKS.md).
 """

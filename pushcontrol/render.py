@@ -45,6 +45,7 @@ from pushcontrol.run import StepEvent
 from pushcontrol.tasks import Task
 from pushdata.config import check_config_keys
 from pushdata.errors import ConfigError, MissingDependencyError
+from pushdata.planar import wrap_angle, yaw_from_quaternion
 
 __all__ = ["CameraConfig", "Recorder", "render_frame", "save_animation", "check_animation_path", "ANIMATION_SUFFIXES"]
 
@@ -381,14 +382,12 @@ def _motion_end(snapshots: list[_Snapshot], position: np.ndarray, orientation: n
 
     Frames after it would all show the object at rest while the simulator waits for it to settle.
     """
-    import pybullet as p
-
-    rest_yaw = p.getEulerFromQuaternion(orientation.tolist())[2]
+    rest_yaw = yaw_from_quaternion(np.asarray(orientation, dtype=float))
     end = 0
     for index, shot in enumerate(snapshots):
         arm_moved = index > 0 and max(abs(a - b) for a, b in zip(shot.joints, snapshots[index - 1].joints)) > 1e-6
-        yaw = p.getEulerFromQuaternion(shot.orientation)[2]
-        turn = abs(math.remainder(yaw - rest_yaw, 2 * math.pi))
+        yaw = yaw_from_quaternion(np.asarray(shot.orientation, dtype=float))
+        turn = abs(wrap_angle(yaw - rest_yaw))
         if arm_moved or float(np.linalg.norm(np.asarray(shot.position[:2]) - position[:2])) > 5e-4 or turn > 5e-3:
             end = index
     return end

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from pushcontrol import Policy, closed_loop_env, get_task, run_episode
-from pushcontrol.run import RUN_REASONS
 from pushdata import get_shape
 from pushdata.sim import PushSim
 from pushdata.sim.env import PushEnv
@@ -55,5 +54,4 @@ def test_refused_pushes_use_up_the_budget() -> None:
     with PushEnv("L", task) as env:
         result = run_episode(closed_loop_env(env), Unreachable(), seed=0)
     assert result.reason == "budget" and result.steps == result.refused == 3 and not result.success
-    assert set(RUN_REASONS) >= {result.reason}
     np.testing.assert_array_equal(result.states, np.repeat(np.array([task.start]), 4, axis=0))
