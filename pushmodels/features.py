@@ -31,6 +31,8 @@ __all__ = [
     "paper_input",
     "check_actions",
     "check_states",
+    "push_geometry",
+    "PUSH_GEOMETRY_NAMES",
 ]
 
 CONTINUOUS_NAMES = ("x", "y", "cos_theta", "sin_theta", "l", "phi", "p_x_W", "p_y_W")
@@ -151,3 +153,24 @@ def check_states(state: object) -> np.ndarray:
         row = int(np.flatnonzero(~np.isfinite(array).all(axis=1))[0])
         raise ConfigError(f"state {row} is not finite: {array[row].tolist()}.")
     return array
+
+
+PUSH_GEOMETRY_NAMES = ("d_x", "d_y", "l", "c_cross_d", "c_dot_d", "cos_phi", "sin_phi", "l_d_x", "l_d_y",
+                       "l_c_cross_d")
+"""Names of the columns of :func:`push_geometry`, in order."""
+
+
+def push_geometry(contact_body: torch.Tensor, normal_body: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+    """The body-frame push features ``(B, 10)`` of the invariant models (``geo``, ``pointnet``).
+
+    From the contact points and outward normals ``(B, 2)`` (body frame, m) and the actions ``(B, 3)``:
+    ``d_x, d_y, l, c x d, c . d, cos phi, sin phi, l d_x, l d_y, l (c x d)``, where ``d = -R(phi) n`` is the push
+    direction (unit) and ``c x d`` the moment arm of the push line about the centroid (m).
+    """
+    c, n = contact_body, normal_body
+    phi, length = action[:, 1], action[:, 2]
+    cos, sin = torch.cos(phi), torch.sin(phi)
+    d_x, d_y = -(cos * n[:, 0] - sin * n[:, 1]), -(sin * n[:, 0] + cos * n[:, 1])
+    cross = c[:, 0] * d_y - c[:, 1] * d_x
+    dot = c[:, 0] * d_x + c[:, 1] * d_y
+    return torch.stack([d_x, d_y, length, cross, dot, cos, sin, length * d_x, length * d_y, length * cross], dim=1)

@@ -39,7 +39,7 @@ from torch import nn
 from pushdata import ConfigError, Shape
 from pushmodels._registry import register_model
 from pushmodels.base import DynamicsModel, set_statistics
-from pushmodels.features import point_index
+from pushmodels.features import PUSH_GEOMETRY_NAMES, point_index, push_geometry
 from pushmodels.planar import relative_pose
 
 __all__ = ["GeoMLP", "GEO_FEATURES", "static_names", "push_names", "ACTIVATIONS"]
@@ -47,7 +47,7 @@ __all__ = ["GeoMLP", "GEO_FEATURES", "static_names", "push_names", "ACTIVATIONS"
 ACTIVATIONS: dict[str, type[nn.Module]] = {"silu": nn.SiLU, "gelu": nn.GELU, "relu": nn.ReLU, "tanh": nn.Tanh}
 """Hidden-layer activations ``geo`` accepts, by name."""
 
-_PUSH_NAMES = ("d_x", "d_y", "l", "c_cross_d", "c_dot_d", "cos_phi", "sin_phi", "l_d_x", "l_d_y", "l_c_cross_d")
+_PUSH_NAMES = PUSH_GEOMETRY_NAMES
 _L_COLUMN = _PUSH_NAMES.index("l")
 
 
@@ -179,16 +179,9 @@ class GeoMLP(DynamicsModel):
         """Raw per-push features ``(B, 10)`` (:func:`push_names`) and point indices ``(B,)`` of actions ``(B, 3)``."""
         n_p = self.n_points
         p = point_index(action, n_p) if point_index_ is None else torch.remainder(point_index_.long(), n_p)
-        phi, length = action[:, 1], action[:, 2]
         c = self.perimeter_points_body.to(action.dtype).index_select(0, p)
         n = self.normals_body.to(action.dtype).index_select(0, p)
-        cos, sin = torch.cos(phi), torch.sin(phi)
-        d_x, d_y = -(cos * n[:, 0] - sin * n[:, 1]), -(sin * n[:, 0] + cos * n[:, 1])
-        cross = c[:, 0] * d_y - c[:, 1] * d_x
-        dot = c[:, 0] * d_x + c[:, 1] * d_y
-        features = torch.stack([d_x, d_y, length, cross, dot, cos, sin, length * d_x, length * d_y, length * cross],
-                               dim=1)
-        return features, p
+        return push_geometry(c, n, action), p
 
     def features(
         self, state: torch.Tensor | None, action: torch.Tensor, point_index: torch.Tensor | None = None

@@ -36,7 +36,7 @@ from pushdata import ConfigError, Shape
 from pushdata.shapes.polygon import points_at_arc
 from pushmodels._registry import register_model
 from pushmodels.base import DynamicsModel, set_statistics
-from pushmodels.features import point_index
+from pushmodels.features import PUSH_GEOMETRY_NAMES, point_index, push_geometry
 from pushmodels.planar import relative_pose
 
 __all__ = ["PointNetDynamics", "ShapeEncoder", "N_OUTLINE", "ARC_OFFSETS_M", "shape_tables", "N_PUSH_FEATURES",
@@ -163,17 +163,9 @@ class ShapeEncoder(nn.Module):
 
 
 def push_features(static: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-    """Per-push features ``(B, 10)`` from the raw per-point rows ``static (B, F)`` (``c``, ``n`` first) and actions.
-
-    Body frame: ``d = -R(phi) n`` is the push direction, ``c x d`` the moment arm (m).
-    """
-    c, n = static[:, 0:2], static[:, 2:4]
-    phi, length = action[:, 1], action[:, 2]
-    cos, sin = torch.cos(phi), torch.sin(phi)
-    d_x, d_y = -(cos * n[:, 0] - sin * n[:, 1]), -(sin * n[:, 0] + cos * n[:, 1])
-    cross = c[:, 0] * d_y - c[:, 1] * d_x
-    dot = c[:, 0] * d_x + c[:, 1] * d_y
-    return torch.stack([d_x, d_y, length, cross, dot, cos, sin, length * d_x, length * d_y, length * cross], dim=1)
+    """Per-push features ``(B, 10)`` (:func:`pushmodels.features.push_geometry`) from the raw per-point rows
+    ``static (B, F)`` (``c``, ``n`` first) and actions ``(B, 3)``."""
+    return push_geometry(static[:, 0:2], static[:, 2:4], action)
 
 
 @register_model("pointnet", default_epochs=150)
@@ -302,8 +294,7 @@ class PointNetDynamics(DynamicsModel):
         """Names of the inputs (``config.json``): per-point columns, per-push features, the shape tokens."""
         offsets = [f"offset{o:+.2f}_{axis}" for o in ARC_OFFSETS_M for axis in ("x", "y")]
         rays = [f"ray{a:+.1f}rad" for a in RAY_ANGLES]
-        push = ["d_x", "d_y", "l", "c_cross_d", "c_dot_d", "cos_phi", "sin_phi", "l_d_x", "l_d_y", "l_c_cross_d"]
-        return ["c_x", "c_y", "n_x", "n_y", *offsets, *rays, *push,
+        return ["c_x", "c_y", "n_x", "n_y", *offsets, *rays, *PUSH_GEOMETRY_NAMES,
                 f"shape: {N_OUTLINE} outline [x, y, n_x, n_y, 0] + cloud [x, y, 0, 0, 1] tokens, area, gyration"]
 
     def config(self) -> dict[str, Any]:
