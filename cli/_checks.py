@@ -7,13 +7,13 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from pushdata.errors import ConfigError, unknown_name_message
+from pushdata.figures import FIGURE_SUFFIXES
 from pushdata.shapes.shape import MESH_SUFFIXES, MESH_UNITS
 
 __all__ = [
     "FIGURE_SUFFIXES", "MAX_SEED", "UNITS_HELP", "check_output_file", "check_seed", "check_units", "mesh_options",
 ]
 
-FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 MAX_SEED = 2**63 - 1
 UNITS_HELP = "Length unit of mesh files (m, cm or mm; CAD files are usually mm). JSON files give 'units' inside."
 

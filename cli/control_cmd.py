@@ -124,13 +124,13 @@ def run_command(
 ) -> None:
     """Push the shape to the task's goal: plan with MPPI from the measured state, push in PyBullet, repeat."""
     from pushcontrol.job import run_job
-    from pushcontrol.render import CameraConfig
+    from pushcontrol.render import ANIMATION_SUFFIXES, CameraConfig
     from pushcontrol.tasks import get_task
 
     check_seed(seed)
     _check_range("--runs", runs, 1, MAX_RUNS)
     if render is not None:
-        check_output_file(render, (".gif", ".mp4"), "an animation")
+        check_output_file(render, ANIMATION_SUFFIXES, "an animation")
     if plot is not None:
         check_output_file(plot, FIGURE_SUFFIXES, "a plot")
     _set_threads(threads)

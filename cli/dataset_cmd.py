@@ -206,14 +206,10 @@ def plot_command(
     out: Path = typer.Option(Path("coverage.png"), "--out", "-o", help="The figure (.png, .pdf or .svg)."),
 ) -> None:
     """Draw what a dataset covers: push points on the outline, phi and l, start poses, motion per push."""
+    from pushctl._checks import FIGURE_SUFFIXES, check_output_file
     from pushdata.coverage import plot_coverage
-    from pushdata.errors import ConfigError
 
-    if out.suffix.lower() not in (".png", ".pdf", ".svg"):
-        raise ConfigError(f"cannot write a figure to {str(out)!r}: use a file ending in .png, .pdf or .svg.")
-    blocker = next((parent for parent in out.parents if parent.exists() and not parent.is_dir()), None)
-    if blocker is not None:
-        raise ConfigError(f"cannot write {str(out)!r}: {str(blocker)!r} is a file, not a folder.")
+    check_output_file(out, FIGURE_SUFFIXES, "the coverage figure")
     figure = plot_coverage(load(path))
     out.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(out, dpi=110)

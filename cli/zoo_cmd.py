@@ -139,8 +139,9 @@ def eval_command(
 ) -> None:
     """One-step and rolled-out errors of a checkpoint (mean and 95th percentile)."""
     import pushmodels
+    from pushctl._checks import FIGURE_SUFFIXES, check_output_file
 
-    plot_path = _check_plot_path(plot) if plot is not None else None
+    plot_path = check_output_file(plot, FIGURE_SUFFIXES, "the rollout figure") if plot is not None else None
     loaded = pushmodels.resolve_checkpoint(checkpoint)
     opened = None
     if dataset is not None:  # a shape-general model is bound to the dataset's shape; others must match it
@@ -165,20 +166,6 @@ def eval_command(
         print_table(f"{checkpoint} on {report.dataset}", _REPORT_COLUMNS, _report_rows([report]))
     if plot_path is not None:
         typer.echo(f"wrote {plot_path}", err=as_json)
-
-
-def _check_plot_path(path: Path) -> Path:
-    """Refuse, before any work, a figure file of another type or under a file."""
-    from pushdata.errors import ConfigError
-
-    if path.suffix.lower() not in (".png", ".pdf", ".svg"):
-        raise ConfigError(f"cannot write a figure to {str(path)!r}: use a file ending in .png, .pdf or .svg.")
-    for parent in path.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise ConfigError(f"cannot write {str(path)!r}: {str(parent)!r} is a file, not a folder.")
-            break
-    return path
 
 
 @app.command("compare")

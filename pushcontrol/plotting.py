@@ -20,7 +20,7 @@ import numpy as np
 from pushcontrol.errors import TaskError
 from pushcontrol.run import RunResult
 from pushcontrol.tasks import WORKSPACE_HIGH, WORKSPACE_LOW, Task
-from pushdata.figures import new_axes, root_figure, save_figure
+from pushdata.figures import FIGURE_SUFFIXES, new_axes, root_figure, save_figure
 from pushdata.planar import body_to_world
 from pushdata.shapes import Shape
 
@@ -32,7 +32,7 @@ if TYPE_CHECKING:
 
 __all__ = ["plot_runs", "check_plot_path", "PLOT_SUFFIXES"]
 
-PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+PLOT_SUFFIXES = FIGURE_SUFFIXES
 """File types :func:`plot_runs` writes."""
 
 _CM = 100.0

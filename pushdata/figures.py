@@ -15,7 +15,10 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["new_axes", "root_figure", "save_figure"]
+__all__ = ["FIGURE_SUFFIXES", "new_axes", "root_figure", "save_figure"]
+
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+"""File types the project's figures are written as (matplotlib picks the format by the suffix)."""
 
 
 def new_axes(ax: Axes | None, figsize: tuple[float, float], **figure_options: Any) -> tuple[Figure | None, Axes]:
