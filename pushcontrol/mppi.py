@@ -38,9 +38,9 @@ The constructor decides every option once (strategy, terminal cost, nominal samp
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch
@@ -287,19 +287,16 @@ class MPPI:
     def _rollout_sequential(self, x0: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         """Total cost ``(K,)`` of the action sequences ``(K, T, A)`` from ``x0`` ``(1, S)``: T dynamics calls."""
         state = x0.expand(self._K, -1)
-        total = torch.zeros(self._K, dtype=self.dtype, device=self.device)
+        states = []
         for t in range(self._T):
-            action = actions[:, t]
-            state = self._dynamics(state, action)
-            total = total + self._cost(state, action, t)
-        total = total + self._terminal(state)
-        return torch.nan_to_num(total, nan=_BAD_COST, posinf=_BAD_COST, neginf=_BAD_COST)
+            state = self._dynamics(state, actions[:, t])
+            states.append(state)
+        return self._total_cost(states, actions.transpose(0, 1))
 
     def _rollout_invariant(self, x0: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         """Total cost ``(K,)`` as :meth:`_rollout_sequential`, with one displacement call for all K x T pushes."""
-        displacement = self._displacement
-        if displacement is None:  # not reached: the constructor picks this rollout only with a displacement
-            return self._rollout_sequential(x0, actions)
+        # the constructor picks this rollout only when there is a displacement
+        displacement = cast(Callable[[torch.Tensor], torch.Tensor], self._displacement)
         by_step = actions.transpose(0, 1)  # (T, K, A) view: row t * K + k is action t of sample k
         flat = by_step.reshape(self._T * self._K, self._A)
         if self._chunk >= len(flat):
@@ -308,6 +305,11 @@ class MPPI:
             delta = torch.cat([displacement(part) for part in torch.split(flat, self._chunk)])
         delta = delta.reshape(self._T, self._K, 3)
         states = compose_horizon(x0.expand(self._K, -1), delta.to(self.dtype))  # (T, K, 3)
+        return self._total_cost(states, by_step)
+
+    def _total_cost(self, states: Sequence[torch.Tensor] | torch.Tensor, by_step: torch.Tensor) -> torch.Tensor:
+        """Running costs of the states ``(T, K, S)`` after each action ``(T, K, A)``, plus the terminal cost of
+        the last, ``(K,)``; NaN and infinite totals become a large finite cost."""
         total = torch.zeros(self._K, dtype=self.dtype, device=self.device)
         for t in range(self._T):
             total = total + self._cost(states[t], by_step[t], t)
