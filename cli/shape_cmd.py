@@ -51,10 +51,11 @@ def show_command(
                           "gives 'units' inside, built-in shapes are in metres).")
     options: dict[str, Any] = {"n_perimeter": n_perimeter} if n_perimeter is not None else {}
     options.update(mesh_options(shape, scale))
-    if out is not None:
+    if out is not None:  # before the shape is read; the default name needs the shape's
         check_output_file(out, FIGURE_SUFFIXES, "a shape figure")
     resolved = get_shape(shape, **options)
-    path = check_output_file(out or Path(f"{resolved.name}.png"), FIGURE_SUFFIXES, "a shape figure")
+    path = out if out is not None else check_output_file(Path(f"{resolved.name}.png"), FIGURE_SUFFIXES,
+                                                         "a shape figure")
     plot_shape(resolved, path)
     typer.echo(f"shape {resolved.name}: {resolved.n_perimeter} perimeter points "
                f"({int(resolved.reachable.sum())} reachable), wrote {path}")

@@ -29,6 +29,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pushdata.planar import wrap_angle
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -75,7 +77,7 @@ def plot_coverage(dataset: DatasetLike | str | Path, *, fig: Figure | None = Non
     _start_poses(starts_ax, moved.state[moved.step == 0], ds.sim_config)
     shift = np.linalg.norm(moved.next_state[:, :2] - moved.state[:, :2], axis=1) * 1e3
     _histogram(shift_ax, shift, "translation: centroid moved per push [mm]", log=True)
-    turn = np.degrees(np.pi - np.mod(np.pi - (moved.next_state[:, 2] - moved.state[:, 2]), 2 * np.pi))
+    turn = np.degrees(wrap_angle(moved.next_state[:, 2] - moved.state[:, 2]))
     _histogram(turn_ax, turn, "rotation per push [deg, ccw +]", log=True)
     fig.suptitle(title if title is not None else
                  f"{Path(str(ds.path)).name}: shape {ds.shape.name}, {ds.n_trajectories} trajectories, "
