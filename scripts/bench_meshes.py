@@ -5,14 +5,17 @@ Usage::
     python scripts/bench_meshes.py                   # all three parts
     python scripts/bench_meshes.py --part polygon    # triangulation and merge, old and new, U / M / 200 vertices
     python scripts/bench_meshes.py --part load       # 50,000-face STL in millimetres -> Shape -> PushSim
-    python scripts/bench_meshes.py --part push --pushes 60 --rounds 3   # ms per push: U against a 400-vertex cam
+    python scripts/bench_meshes.py --part push --pushes 60 --rounds 3   # ms per push: U, M, a 400-vertex cam
+    python scripts/bench_meshes.py --part fidelity --pushes 60   # what the approximate collision body changes
 
 ``polygon`` times the original ear clipping and pairwise Hertel-Mehlhorn merge (still used up to
 ``LEGACY_MAX_VERTICES`` vertices) against mapbox-earcut and the edge-adjacency merge on the same outlines.
 ``load`` writes a cam-like part (1,000-vertex outline, 24 layers of side wall, 49,996 faces, millimetres) to a
 temporary STL and times ``shape_from_mesh(path, scale=0.001)`` and ``PushSim(shape)`` plus its first
-``reset``. ``push`` times random valid pushes (as ``scripts/bench_sim.py`` does) on U and on a 400-vertex cam
-extruded to an STL. Wall times; the machine is shared, so compare numbers from one run.
+``reset``. ``push`` times random valid pushes (as ``scripts/bench_sim.py`` does) on U, M and a 400-vertex cam
+(extruded to a millimetre STL, and as an outline). ``fidelity`` pushes the cam STL from the same starts with
+the same actions under the shipped approximate collision body and two exact decompositions, and prints how
+far the outcomes move. Wall and CPU times; the machine is shared, so compare numbers from one run.
 """
 
 from __future__ import annotations
@@ -29,7 +32,8 @@ from shapely.geometry import Polygon
 from pushdata.errors import SimulationError
 from pushdata.shapes import Shape, get_shape, shape_from_mesh
 from pushdata.shapes.polygon import _ear_clip, _earcut, _merge_by_adjacency, _merge_pairwise
-from pushdata.sim import PushSim
+from pushdata.sim import PushSim, body
+from pushdata.sim.body import collision_pieces
 
 
 def cam_outline(n: int, radius: float = 0.05) -> np.ndarray:
@@ -131,26 +135,80 @@ def _ms_per_push(shape: Shape, n_pushes: int, seed: int) -> tuple[float, float, 
         return 1e3 * wall / n_pushes, 1e3 * cpu / n_pushes, failed
 
 
-def bench_push(n_pushes: int, seed: int, rounds: int) -> None:
+def _cam_shapes() -> dict[str, Shape]:
+    """The 400-vertex cam as a millimetre STL (through ``shape_from_mesh``) and as a JSON-style outline."""
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "cam400.stl"
         trimesh.creation.extrude_polygon(Polygon(cam_outline(400, 50.0)), 30.0).export(path)
-        cam = shape_from_mesh(path, scale=0.001)
-    shapes = {"U": get_shape("U"), f"cam400 ({len(cam.polygon_body)} vertices)": cam}
+        stl = shape_from_mesh(path, scale=0.001)
+    return {"cam400 STL (mm)": stl, "cam400 outline": Shape("cam400", cam_outline(400), thickness=0.03)}
+
+
+def bench_push(n_pushes: int, seed: int, rounds: int) -> None:
+    shapes = {"U": get_shape("U"), "M": get_shape("M"), **_cam_shapes()}
     numbers: dict[str, list[tuple[float, float, int]]] = {label: [] for label in shapes}
-    for _ in range(rounds):  # interleaved, so that the shared machine's load falls on both alike
+    for _ in range(rounds):  # interleaved, so that the shared machine's load falls on all alike
         for label, shape in shapes.items():
             numbers[label].append(_ms_per_push(shape, n_pushes, seed))
+    u_cpu = float(np.median([r[1] for r in numbers["U"]]))
+    print(f"{'shape':>16} | {'vertices':>8} | {'pieces':>6} | {'wall ms/push':>12} | {'CPU ms/push':>11} | CPU / U")
     for label, runs in numbers.items():
-        wall = np.median([r[0] for r in runs])
-        cpu = np.median([r[1] for r in runs])
-        print(f"{label:>22}: median of {rounds} rounds of {n_pushes} pushes: {wall:.1f} ms wall, {cpu:.1f} ms CPU "
-              f"per push ({sum(r[2] for r in runs)} failed in all)")
+        shape = shapes[label]
+        wall = float(np.median([r[0] for r in runs]))
+        cpu = float(np.median([r[1] for r in runs]))
+        print(f"{label:>16} | {len(shape.polygon_body):>8} | {len(collision_pieces(shape)):>6} | {wall:>12.1f} | "
+              f"{cpu:>11.1f} | {cpu / u_cpu:.2f}x   (median of {rounds} rounds of {n_pushes} pushes, "
+              f"{sum(r[2] for r in runs)} failed)")
+
+
+def _outcomes(shape: Shape, n_pushes: int, seed: int) -> np.ndarray:
+    """Body displacement ``state_after - state_before`` ``(n, 3)`` of one random push from each of n starts."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    with PushSim(shape) as sim:
+        bounds = sim.action_bounds
+        for k in range(n_pushes):
+            sim.reset(seed=seed + k)
+            action = np.array([float(rng.choice(shape.reachable_indices)),
+                               rng.uniform(-bounds.max_phi, bounds.max_phi),
+                               rng.uniform(bounds.min_push_length, bounds.max_push_length)])
+            try:
+                result = sim.push(action)
+                rows.append(result.state_after - result.state_before)
+            except SimulationError:
+                rows.append(np.full(3, np.nan))
+    return np.array(rows)
+
+
+def bench_fidelity(n_pushes: int, seed: int) -> None:
+    """How far the approximate collision body moves push outcomes, against two exact decompositions."""
+    cam = _cam_shapes()["cam400 STL (mm)"]
+    shipped = body.COLLISION_CONCAVITY_TOLERANCE_M
+    variants = {"exact (Hertel-Mehlhorn)": 0.0, "exact (cover, tolerance 1e-9)": 1e-9,
+                f"shipped ({shipped * 1e3:g} mm)": shipped}
+    outcomes = {}
+    try:
+        for label, tolerance in variants.items():
+            body.COLLISION_CONCAVITY_TOLERANCE_M = tolerance  # the module constant collision_pieces reads
+            outcomes[label] = (len(collision_pieces(cam)), _outcomes(cam, n_pushes, seed))
+    finally:
+        body.COLLISION_CONCAVITY_TOLERANCE_M = shipped
+    reference_label = "exact (cover, tolerance 1e-9)"
+    reference = outcomes[reference_label][1]
+    print(f"{n_pushes} random pushes of the cam400 STL; outcome differences against '{reference_label}':")
+    for label, (pieces, rows) in outcomes.items():
+        if label == reference_label:
+            continue
+        position = 1e3 * np.hypot(*(rows[:, :2] - reference[:, :2]).T)
+        angle = np.degrees(np.abs(rows[:, 2] - reference[:, 2]))
+        print(f"  {label:>26} ({pieces} pieces): position mean {np.nanmean(position):.3f} mm, p95 "
+              f"{np.nanpercentile(position, 95):.3f} mm; angle mean {np.nanmean(angle):.3f} deg, p95 "
+              f"{np.nanpercentile(angle, 95):.3f} deg")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--part", choices=["polygon", "load", "push", "all"], default="all")
+    parser.add_argument("--part", choices=["polygon", "load", "push", "fidelity", "all"], default="all")
     parser.add_argument("--pushes", type=int, default=60)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds of the push timing")
@@ -161,6 +219,8 @@ def main() -> None:
         bench_load()
     if args.part in ("push", "all"):
         bench_push(args.pushes, args.seed, args.rounds)
+    if args.part in ("fidelity", "all"):
+        bench_fidelity(args.pushes, args.seed)
 
 
 if __name__ == "__main__":

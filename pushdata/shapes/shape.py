@@ -44,6 +44,7 @@ __all__ = [
     "MAX_SHAPE_FILE_BYTES",
     "MAX_MESH_FILE_BYTES",
     "MESH_SIMPLIFY_TOLERANCE_M",
+    "MESH_SIMPLIFY_COARSE_TOLERANCE_M",
     "MESH_UNITS",
     "check_shape_name",
     "builtin_mismatch",
@@ -54,21 +55,27 @@ MIN_EXTENT_M = 0.02
 MAX_EXTENT_M = 0.5
 """Largest allowed bounding-box side (metres); a larger object does not fit the Panda's workspace."""
 
-MAX_VERTICES = 256
-"""Most outline vertices a shape may have (after dropping repeated ones); more make every push crawl."""
+MAX_VERTICES = 1024
+"""Most outline vertices a shape may have (after dropping repeated ones). The collision body of an outline over
+``LEGACY_MAX_VERTICES`` vertices is simplified and approximated (:func:`pushdata.sim.body.collision_pieces`),
+so a long smooth outline pushes as fast as U; the bound keeps hostile files from allocating without limit."""
 MAX_PERIMETER_POINTS = 1024
 """Largest perimeter look-up table ``n_perimeter`` (the paper uses 48)."""
 MAX_CLOUD_POINTS = 4096
 """Largest body-frame point cloud ``n_cloud`` (the default is 64)."""
 MAX_SHAPE_FILE_BYTES = 1_000_000
-"""Largest shape JSON file read (a 256-vertex outline takes about 12 kB)."""
+"""Largest shape JSON file read (a 1,024-vertex outline takes about 50 kB)."""
 MAX_MESH_FILE_BYTES = 200_000_000
 """Largest mesh file read."""
-MESH_SIMPLIFY_TOLERANCE_M = 5e-4
+MESH_SIMPLIFY_TOLERANCE_M = 1e-4
 """A mesh's footprint is simplified (Douglas-Peucker, shapely's ``simplify``) to within this distance (m)
-before it becomes the shape's polygon, so the perimeter table, the cloud and the collision body all use the
-simplified outline. 0.5 mm is half the collision margin (1 mm) by which convex corners are rounded anyway;
-a smooth 400-vertex CAD outline 0.1 m across keeps about 40 vertices."""
+before it becomes the shape's polygon (perimeter table, cloud, friction cells): a smooth 400-vertex CAD
+outline 0.1 m across keeps about 85 vertices. When that leaves more than ``MAX_VERTICES``, the footprint is
+simplified to :data:`MESH_SIMPLIFY_COARSE_TOLERANCE_M` instead. The collision body is approximated further
+(to 0.5 mm, :func:`pushdata.sim.body.collision_pieces`), since its cost grows with its convex pieces."""
+MESH_SIMPLIFY_COARSE_TOLERANCE_M = 5e-4
+"""The coarser footprint tolerance (m) for meshes whose outline is too detailed at
+:data:`MESH_SIMPLIFY_TOLERANCE_M`; half the collision margin (1 mm) by which convex corners are rounded."""
 _MAX_NAME_LENGTH = 64
 _NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]*")
 
@@ -459,7 +466,8 @@ def shape_from_mesh(path: str | Path, scale: float = 1.0, **options: Any) -> Sha
     """Use the footprint (projection on the ``z = 0`` plane) of a mesh file as the polygon.
 
     The footprint is the union of the projected triangles (see :func:`_mesh_footprint`), simplified to
-    :data:`MESH_SIMPLIFY_TOLERANCE_M`; footprints in several pieces or with holes are refused.
+    :data:`MESH_SIMPLIFY_TOLERANCE_M` (or :data:`MESH_SIMPLIFY_COARSE_TOLERANCE_M` where the finer one leaves
+    more than ``MAX_VERTICES`` vertices); footprints in several pieces or with holes are refused.
 
     Args:
         path: any mesh trimesh loads (STL, OBJ, PLY, ...).
@@ -497,11 +505,13 @@ def shape_from_mesh(path: str | Path, scale: float = 1.0, **options: Any) -> Sha
                          f"at scale {scale:g}, outside [{MIN_EXTENT_M}, {MAX_EXTENT_M}] m per side; is the scale right "
                          "(scale=0.001, --units mm, for millimetre CAD files)?")
     raw_count = len(footprint.exterior.coords) - 1
-    footprint = footprint.simplify(MESH_SIMPLIFY_TOLERANCE_M)
-    vertices = np.asarray(footprint.exterior.coords)[:-1]
-    if len(vertices) > MAX_VERTICES:
+    for tolerance in (MESH_SIMPLIFY_TOLERANCE_M, MESH_SIMPLIFY_COARSE_TOLERANCE_M):
+        vertices = np.asarray(footprint.simplify(tolerance).exterior.coords)[:-1]
+        if len(vertices) <= MAX_VERTICES:
+            break
+    else:
         raise ShapeError(f"mesh file {str(path)!r}: the footprint has {len(vertices)} vertices after simplifying "
-                         f"{raw_count} to {MESH_SIMPLIFY_TOLERANCE_M * 1e3:g} mm, more than the limit of "
+                         f"{raw_count} to {MESH_SIMPLIFY_COARSE_TOLERANCE_M * 1e3:g} mm, more than the limit of "
                          f"{MAX_VERTICES}; decimate or smooth the outline in the CAD tool.")
     options.setdefault("thickness", float(np.clip(mesh.extents[2], 0.005, 0.3)))
     shape = Shape(check_shape_name(options.pop("name", _name_from_stem(path))), vertices, **options)

@@ -1,11 +1,18 @@
 """PyBullet bodies of the pushed object and the table.
 
-The object's collision geometry is exact for outlines of up to 64 vertices (longer ones are first simplified
-to :data:`COLLISION_SIMPLIFY_TOLERANCE_M`, see :func:`collision_outline`): the outline is split into convex pieces
-(:func:`pushdata.shapes.polygon.convex_decomposition`, no approximation), each piece is extruded to the shape's
-thickness, and the prisms form one compound PyBullet body (one convex hull per piece; no V-HACD). The
-prisms are written once to a small OBJ file in the cache folder (PyBullet's compound-of-hulls loader reads
-one ``o`` group per piece).
+The object's collision geometry is a compound of convex prisms (one convex hull per piece; no V-HACD):
+
+* Outlines of up to ``LEGACY_MAX_VERTICES`` (64) vertices, U, L, M and the generated shapes among them, are
+  split into convex pieces exactly (:func:`pushdata.shapes.polygon.convex_decomposition`, no approximation),
+  as every dataset so far was simulated with.
+* Longer outlines (dense JSON outlines, CAD footprints) are simplified to
+  :data:`COLLISION_SIMPLIFY_TOLERANCE_M` (:func:`collision_outline`) and then covered by the approximate convex
+  decomposition (:mod:`pushdata.shapes.convex_cover`), whose pieces may bridge pockets shallower than
+  :data:`COLLISION_CONCAVITY_TOLERANCE_M` (when that gives fewer pieces than the exact decomposition). Every
+  physics step tests each piece, so a smooth 400-vertex part then pushes as fast as U.
+
+Each piece is extruded to the shape's thickness, and the prisms form one compound PyBullet body, written once
+to a small OBJ file in the cache folder (PyBullet's compound-of-hulls loader reads one ``o`` group per piece).
 
 Bullet inflates convex hulls by a collision margin (it needs one: with zero margin ray casts fail and
 contacts become fragile). So each prism is first inset by :data:`COLLISION_MARGIN` on the faces that lie
@@ -33,7 +40,9 @@ import shapely
 import trimesh
 from shapely.geometry import Polygon
 
+from pushdata.errors import ShapeError
 from pushdata.planar import rotate, yaw_from_quaternion
+from pushdata.shapes.convex_cover import approximate_convex_decomposition
 from pushdata.shapes.polygon import (
     LEGACY_MAX_VERTICES,
     convex_decomposition,
@@ -44,8 +53,9 @@ from pushdata.shapes.polygon import (
 from pushdata.shapes.shape import Shape
 
 __all__ = [
-    "COLLISION_MARGIN", "COLLISION_SIMPLIFY_TOLERANCE_M", "collision_outline", "cache_dir", "write_cached",
-    "object_prisms", "planar_inertia_diagonal", "create_object_body",
+    "COLLISION_MARGIN", "COLLISION_SIMPLIFY_TOLERANCE_M", "COLLISION_CONCAVITY_TOLERANCE_M", "collision_outline",
+    "MAX_COLLISION_VERTICES", "collision_pieces", "cache_dir", "write_cached", "object_prisms",
+    "planar_inertia_diagonal", "create_object_body",
     "create_table", "SupportFriction", "footprint_cells", "OBJECT_RGBA", "TABLE_RGBA",
 ]
 
@@ -58,6 +68,19 @@ this distance (m, shapely's topology-preserving ``simplify``) for the collision 
 polygon (perimeter table, cloud, friction cells, inertia) stays exact. Every contact is computed against
 each convex piece, so fewer pieces push faster (an exact 256-vertex cam: 58 pieces, 2.6x the time per push
 of U). Shorter outlines, U, L, M and the generated shapes among them, are used exactly as before."""
+
+MAX_COLLISION_VERTICES = 256
+"""Most vertices the simplified collision outline of a long outline may keep (see :func:`collision_outline`)."""
+
+COLLISION_CONCAVITY_TOLERANCE_M = 1e-3
+"""For outlines longer than ``LEGACY_MAX_VERTICES``, a convex piece of the collision body may bridge a pocket
+of the (simplified) outline if it then reaches at most this far (m) beyond it
+(:func:`pushdata.shapes.convex_cover.approximate_convex_decomposition`). 1 mm is the collision margin, the
+radius by which every convex corner is rounded anyway. A smooth 400-vertex cam then has 3 pieces instead of
+the exact decomposition's 9 and pushes as fast as U; the outcomes of 40 random pushes moved by 0.29 mm on
+average (p95 1.2 mm), as much as they move between two exact decompositions of the same outline (0.31 mm,
+p95 1.4 mm: contacts on the faces between pieces differ). See BENCHMARKS.md, "Real meshes". Zero turns the
+approximation off (exact pieces only)."""
 
 OBJECT_RGBA = (0.15, 0.35, 0.85, 1.0)
 """Colour (RGBA, 0..1) of the pushed object, in the simulator's window and in rendered frames."""
@@ -92,13 +115,46 @@ def collision_outline(shape: Shape) -> np.ndarray:
 
     The shape's polygon itself up to ``LEGACY_MAX_VERTICES`` vertices; above, the polygon simplified to
     :data:`COLLISION_SIMPLIFY_TOLERANCE_M`.
+
+    Raises:
+        ShapeError: if the simplified outline still has more than :data:`MAX_COLLISION_VERTICES` vertices
+            (a jagged outline: every convex piece would cost every physics step).
     """
     polygon = shape.polygon_body
     if len(polygon) <= LEGACY_MAX_VERTICES:
         return polygon
     simplified = Polygon(polygon).simplify(COLLISION_SIMPLIFY_TOLERANCE_M, preserve_topology=True)
     coords = np.asarray(simplified.exterior.coords)[:-1]
+    if len(coords) > MAX_COLLISION_VERTICES:
+        raise ShapeError(f"shape {shape.name!r}: its {len(polygon)}-vertex outline still has {len(coords)} vertices "
+                         f"after simplifying to {COLLISION_SIMPLIFY_TOLERANCE_M * 1e3:g} mm, more than the "
+                         f"{MAX_COLLISION_VERTICES} a collision body may have; smooth the outline (it is jagged at "
+                         "the millimetre scale).")
     return coords if len(coords) >= 3 else polygon
+
+
+def collision_pieces(shape: Shape) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The convex pieces ``(k, 2)`` (counter-clockwise, m, body frame) of the collision body, each with a
+    boolean mask ``(k,)`` of its edges (``piece[i] -> piece[i + 1]``) that lie on the object's surface.
+
+    Up to ``LEGACY_MAX_VERTICES`` vertices: the exact decomposition of the shape's polygon, as every dataset
+    so far was simulated with. Longer outlines: :func:`collision_outline`, then the approximate convex
+    decomposition to :data:`COLLISION_CONCAVITY_TOLERANCE_M` when it has fewer pieces than the exact one.
+    """
+    polygon = collision_outline(shape)
+    exact = convex_decomposition(polygon)
+    if len(shape.polygon_body) > LEGACY_MAX_VERTICES and COLLISION_CONCAVITY_TOLERANCE_M > 0.0:
+        cover = approximate_convex_decomposition(polygon, COLLISION_CONCAVITY_TOLERANCE_M)
+        if len(cover.pieces) < len(exact):
+            return [(piece, cover.surface_edges(piece)) for piece in cover.pieces]
+    outline = Polygon(polygon).exterior
+    return [(piece, _on_outline(piece, outline)) for piece in exact]
+
+
+def _on_outline(piece: np.ndarray, outline: shapely.LinearRing) -> np.ndarray:
+    """Which edges of an exact piece lie on the outline (the others are diagonals between two pieces)."""
+    midpoints = (piece + np.roll(piece, -1, axis=0)) / 2.0
+    return np.array([outline.distance(shapely.Point(m)) <= 1e-9 for m in midpoints], dtype=bool)
 
 
 def object_prisms(shape: Shape, inset: float = 0.0) -> list[trimesh.Trimesh]:
@@ -110,16 +166,14 @@ def object_prisms(shape: Shape, inset: float = 0.0) -> list[trimesh.Trimesh]:
             moved inwards; faces between two pieces stay where they are.
 
     Returns:
-        One watertight convex prism per piece of ``convex_decomposition(collision_outline(shape))``, spanning
-        ``z`` in ``[-thickness / 2 + inset, thickness / 2 - inset]`` (m).
+        One watertight convex prism per piece of :func:`collision_pieces`, spanning ``z`` in
+        ``[-thickness / 2 + inset, thickness / 2 - inset]`` (m).
     """
     prisms = []
     height = float(shape.thickness) - 2.0 * inset
-    polygon = collision_outline(shape)
-    outline = Polygon(polygon).exterior
-    for piece in convex_decomposition(polygon):
+    for piece, surface in collision_pieces(shape):
         if inset > 0.0:
-            piece = _inset_surface_edges(piece, outline, inset)
+            piece = _inset_surface_edges(piece, surface, inset)
         fan = np.array([[0, k, k + 1] for k in range(1, len(piece) - 1)])
         prism = trimesh.creation.extrude_triangulation(piece, fan, height)
         prism.apply_translation([0.0, 0.0, -height / 2.0])
@@ -127,12 +181,12 @@ def object_prisms(shape: Shape, inset: float = 0.0) -> list[trimesh.Trimesh]:
     return prisms
 
 
-def _inset_surface_edges(piece: np.ndarray, outline: shapely.LinearRing, inset: float) -> np.ndarray:
-    """Move the edges of a counter-clockwise convex piece that lie on ``outline`` inwards by ``inset``."""
+def _inset_surface_edges(piece: np.ndarray, surface: np.ndarray, inset: float) -> np.ndarray:
+    """Move the edges of a counter-clockwise convex piece marked in ``surface`` inwards by ``inset``."""
     region = Polygon(piece)
     far = 10.0  # m, larger than any shape
-    for a, b in zip(piece, np.roll(piece, -1, axis=0)):
-        if outline.distance(shapely.Point((a + b) / 2.0)) > 1e-9:
+    for a, b, on_surface in zip(piece, np.roll(piece, -1, axis=0), surface):
+        if not on_surface:
             continue  # an edge between two pieces
         along = (b - a) / np.linalg.norm(b - a)
         inward = np.array([-along[1], along[0]])  # left of a counter-clockwise edge
