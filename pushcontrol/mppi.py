@@ -264,7 +264,9 @@ class MPPI:
             self._strategy.update(weights)
             step_weights = self._strategy.continuous_weights(weights, self._T)  # (K, T)
             step_weights = step_weights / step_weights.sum(dim=0, keepdim=True)
-            self._nominal = torch.einsum("kt,kta->ta", step_weights, perturbed)
+            # a weighted mean of in-bounds samples, clamped again: float32 weights summing to 1 + eps can put it
+            # one ulp past a bound (seen with an action at high = 0.1 on an AMD EPYC machine)
+            self._nominal = torch.clamp(torch.einsum("kt,kta->ta", step_weights, perturbed), self._low, self._high)
             action = self._strategy.nominal(self._nominal)[0]
             self.last_costs, self.last_weights, self.last_actions = costs, weights, actions
             self._shift()
