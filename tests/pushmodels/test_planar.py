@@ -62,12 +62,17 @@ def test_numpy_and_torch_agree_on_random_inputs(name: str) -> None:
     np.testing.assert_allclose(got32.double().numpy(), expected, rtol=0.0, atol=2e-5)
 
 
-def test_numpy_and_torch_give_the_same_bits_where_the_operations_are_exact_ieee() -> None:
-    # Everything but atan2 and the norm (library functions) is the same IEEE operations in the same order.
-    for name in ("wrap_angle", "rotate", "compose", "invert", "relative_pose", "body_to_world", "world_to_body",
-                 "clouds_world"):
+def test_numpy_and_torch_agree_to_the_last_bits() -> None:
+    # wrap_angle is IEEE arithmetic only: the same bits. The others go through sin/cos (and atan2), which numpy
+    # and torch take from different vectorised libraries: on an AMD EPYC machine 1-2 of 512 values differ in
+    # the last bit, so they are held to two units in the last place of their intermediates (order 1).
+    args = CASES["wrap_angle"]
+    np.testing.assert_array_equal(tpl.wrap_angle(*(T(a) for a in args)).numpy(), npl.wrap_angle(*args))
+    for name in ("rotate", "compose", "invert", "relative_pose", "body_to_world", "world_to_body", "clouds_world"):
         args = CASES[name]
-        np.testing.assert_array_equal(getattr(tpl, name)(*(T(a) for a in args)).numpy(), getattr(npl, name)(*args))
+        got, expected = getattr(tpl, name)(*(T(a) for a in args)).numpy(), np.asarray(getattr(npl, name)(*args))
+        scale = np.maximum(np.abs(expected), 1.0)  # rounding of intermediates of order 1 (cos, sin, radians)
+        assert (np.abs(got - expected) <= 2.0 * np.spacing(scale)).all(), name
 
 
 def test_broadcasting_over_leading_dimensions() -> None:
