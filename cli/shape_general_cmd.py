@@ -29,7 +29,7 @@ def _command() -> str:
 
 
 def _config(epochs: int | None, lr: float | None, seed: int, threads: int | None, *,
-            finetuning: bool) -> ShapeGeneralConfig:
+            finetuning: bool, holdout: float | None = None) -> ShapeGeneralConfig:
     from pushmodels.shape_general import ShapeGeneralConfig
 
     options: dict[str, Any] = {"seed": seed}
@@ -39,9 +39,10 @@ def _config(epochs: int | None, lr: float | None, seed: int, threads: int | None
         options["epochs"] = epochs
     if lr is not None:
         options["learning_rate"] = lr
-    if finetuning:  # one shape: every batch is that shape; a gentler schedule
-        options.update(shapes_per_batch=1, pushes_per_shape=64, validation_shapes=0.0,
-                       epochs=options.get("epochs", 200), learning_rate=options.get("learning_rate", 1e-3))
+    if holdout is not None:
+        options["holdout_trajectories"] = holdout
+    if finetuning:  # one shape: the library's fine-tuning defaults
+        return ShapeGeneralConfig.for_finetuning(**options)
     return ShapeGeneralConfig(**options)
 
 
@@ -65,8 +66,10 @@ def finetune_command(
     checkpoint: str = typer.Argument(..., help="A shape-general checkpoint: pointnet-any or a folder."),
     dataset: Path = typer.Option(..., help="Pushes of the new shape (a few hundred are enough)."),
     out: Path = typer.Option(..., "--out", "-o", help="Folder of the fine-tuned checkpoint."),
-    epochs: int = typer.Option(None, help="Epochs (default 200)."),
-    lr: float = typer.Option(None, help="Peak learning rate (default 1e-3)."),
+    epochs: int = typer.Option(None, help="Epochs (default 1600: about a minute for 200 pushes)."),
+    lr: float = typer.Option(None, help="Peak learning rate (default 5e-4)."),
+    holdout: float = typer.Option(None, help="Fraction of the trajectories held out to report a validation error "
+                                             "and keep the best epoch (default 0: train on all, keep the last)."),
     seed: int = typer.Option(0, help="Seed of the split, the batches and the augmentations."),
     threads: int = typer.Option(None, help="torch CPU threads (default 1)."),
     overwrite: bool = typer.Option(False, help="Replace an existing checkpoint folder."),
@@ -77,7 +80,7 @@ def finetune_command(
     from pushmodels.shape_general import finetune_checkpoint
 
     check_out_dir(out, overwrite=overwrite)
-    config = _config(epochs, lr, seed, threads, finetuning=True)
+    config = _config(epochs, lr, seed, threads, finetuning=True, holdout=holdout)
     loaded = pushmodels.resolve_checkpoint(checkpoint)
     if not getattr(loaded.model, "shape_general", False):  # before the progress bar
         from pushmodels.errors import CheckpointError
@@ -85,10 +88,14 @@ def finetune_command(
         raise CheckpointError(f"{loaded.name!r} is a per-shape {loaded.model.model_name!r} model; only "
                               "shape-general models (pointnet) are fine-tuned. Train a per-shape model with "
                               "`pushctl zoo train` instead.")
+    label = "held-out" if config.holdout_trajectories > 0 else "training"
     with progress_bar(f"fine-tuning {loaded.name}", total=config.epochs) as bar:
         result = finetune_checkpoint(loaded, dataset, out, config, command=_command(),
                                      overwrite=overwrite,
-                                     callback=lambda r: bar.advance(info=f"held-out {r.val_loss * 1e3:.2f} mm"))
-    best = min(r.val_loss for r in result.history)
-    typer.echo(f"wrote {result.out_dir}: {result.n_transitions} transitions; best held-out error {best * 1e3:.2f} mm "
-               "per point")
+                                     callback=lambda r: bar.advance(info=f"{label} {r.val_loss * 1e3:.2f} mm"))
+    if result.split["validation_trajectories"]:
+        best = min(r.val_loss for r in result.history)
+        summary = f"best held-out error {best * 1e3:.2f} mm per point"
+    else:
+        summary = f"final training error {result.history[-1].train_loss * 1e3:.2f} mm per point (nothing held out)"
+    typer.echo(f"wrote {result.out_dir}: {result.n_transitions} transitions; {summary}")

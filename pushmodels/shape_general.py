@@ -39,7 +39,7 @@ from pushmodels.pointnet import (
 from pushmodels.train import _Best, _torch_threads
 
 __all__ = ["ShapeGeneralConfig", "ShapeSet", "load_shape_set", "train_shape_general",
-           "train_pointnet", "finetune_checkpoint", "ShapeGeneralResult", "evaluate_shape_set",
+           "train_pointnet", "finetune", "finetune_checkpoint", "ShapeGeneralResult", "evaluate_shape_set",
            "EpochRecord"]
 
 
@@ -53,7 +53,12 @@ class ShapeGeneralConfig:
         weight_decay: AdamW weight decay.
         shapes_per_batch, pushes_per_shape: a step's batch is this many shapes times this many pushes.
         validation_shapes: fraction of the shapes held out to pick the best epoch (0 for fine-tuning).
-        rotate, mirror: the augmentations of the module docstring.
+        holdout_trajectories: fine-tuning only: fraction of the shape's trajectories held out to report a
+            validation error and pick the best epoch; 0 (the default of :meth:`for_finetuning`) trains on all of
+            them and keeps the last epoch's weights.
+        rotate, mirror: the augmentations of the module docstring (in fine-tuning the one shape is mirrored
+            with its push and displacement, so the mirrored shape is trained on too; for a mirror-symmetric
+            shape such as M that is the shape itself, turned).
         seed: seeds the split, the batches, the augmentations and the initial weights.
         threads: torch CPU threads (None: torch's default; 1 is fastest for this model on a shared CPU).
         model: architecture options of :class:`~pushmodels.pointnet.PointNetDynamics`.
@@ -65,6 +70,7 @@ class ShapeGeneralConfig:
     shapes_per_batch: int = 32
     pushes_per_shape: int = 32
     validation_shapes: float = 0.1
+    holdout_trajectories: float = 0.0
     rotate: bool = True
     mirror: bool = True
     seed: int = 0
@@ -80,7 +86,24 @@ class ShapeGeneralConfig:
             raise ConfigError("ShapeGeneralConfig: learning_rate must be in (0, 1] and weight_decay in [0, 1].")
         if not 0 <= self.validation_shapes < 1:
             raise ConfigError(f"ShapeGeneralConfig.validation_shapes={self.validation_shapes!r} must be in [0, 1).")
+        if not 0 <= self.holdout_trajectories < 1:
+            raise ConfigError(f"ShapeGeneralConfig.holdout_trajectories={self.holdout_trajectories!r} must be in "
+                              "[0, 1) (0: fine-tune on every trajectory).")
 
+    @classmethod
+    def for_finetuning(cls, **overrides: Any) -> ShapeGeneralConfig:
+        """The defaults of :func:`finetune` and ``pushctl zoo finetune``, with ``overrides`` applied.
+
+        Every batch is 64 pushes of the one shape, turned and mirrored (the shape too); all trajectories are
+        trained on and the last weights kept; 1600 epochs (6400 steps on 200 pushes, about a minute on one
+        thread) of one-cycle up to 5e-4, no weight decay. Chosen on ten development shapes (``T`` and nine
+        letters of ``pushctl shape random --seed 7``, 200 pushes at seed 3001, tested on 500 at seed 3002) and on
+        5-fold trajectory splits of ``datasets/finetune/M.h5``, never on the test sets: mean 1.53 mm over the
+        development shapes against 1.80 mm for the former 200 epochs at 1e-3 with a fifth held out (2.50
+        zero-shot). Regularising toward the pretrained weights (L2-SP), adapting fewer parameters (the head, an
+        embedding offset) or averaging three seeds did not do better.
+        """
+        return cls(**{**_FINETUNE_DEFAULTS, **overrides})
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON form (stored in the checkpoint)."""
         return asdict(self)
@@ -90,6 +113,12 @@ class ShapeGeneralConfig:
         """Inverse of :meth:`to_dict`; unknown keys are refused with suggestions."""
         check_config_keys(cls, data)
         return cls(**data)
+
+
+_FINETUNE_DEFAULTS: dict[str, Any] = {
+    "epochs": 1600, "learning_rate": 5e-4, "weight_decay": 0.0, "shapes_per_batch": 1, "pushes_per_shape": 64,
+    "validation_shapes": 0.0, "holdout_trajectories": 0.0, "rotate": True, "mirror": True,
+}
 
 
 @dataclass
@@ -372,7 +401,9 @@ def train_shape_general(
 
 def _fit(model: PointNetDynamics, train_t: _Tensors, val_t: _Tensors | None, config: ShapeGeneralConfig,
          rng: np.random.Generator, generator: torch.Generator,
-         progress: Callable[[EpochRecord], None] | None) -> list[EpochRecord]:
+         progress: Callable[[EpochRecord], None] | None, *, keep_last: bool = False) -> list[EpochRecord]:
+    """Train in place; restore the epoch of the lowest validation error (the training loss without ``val_t``),
+    or with ``keep_last`` keep the final weights."""
     n_shapes = len(train_t.rows_of_shape)
     per_step = min(config.shapes_per_batch, n_shapes) * config.pushes_per_shape
     steps_per_epoch = max(1, math.ceil(len(train_t.delta) / per_step))
@@ -399,7 +430,8 @@ def _fit(model: PointNetDynamics, train_t: _Tensors, val_t: _Tensors | None, con
         history.append(record)
         if progress:
             progress(record)
-    best.restore(model)
+    if not keep_last:
+        best.restore(model)
     return history
 
 
@@ -455,6 +487,7 @@ def save_shape_general(model: PointNetDynamics, out_dir: str | Path, *, data: Sh
     from pushmodels.plots import loss_curve_png
 
     best = min(history, key=lambda r: r.val_loss)
+    validated = not finetuned_from or bool(split.get("validation_trajectories"))
     meta = checkpoint_meta(
         model,
         shape_general=None if finetuned_from else _family_record(data.shapes),
@@ -462,41 +495,67 @@ def save_shape_general(model: PointNetDynamics, out_dir: str | Path, *, data: Sh
                "finetuned_from": finetuned_from, "command": command},
         datasets=data.sources,
         split=split,
-        metrics={"best_val_loss_m": best.val_loss, "best_epoch": best.epoch, "epochs_run": len(history),
+        metrics={"best_val_loss_m": best.val_loss if validated else None,
+                 "best_epoch": best.epoch if validated else len(history), "epochs_run": len(history),
                  "final_train_loss_m": history[-1].train_loss, "train_time_s": history[-1].seconds},
     )
     extra = {HISTORY_FILE: _history_csv(history),
-             LOSS_PLOT_FILE: loss_curve_png([r.train_loss for r in history], [r.val_loss for r in history],
-                                        title=f"pointnet: training and validation ({len(data.shapes)} shapes)")}
+             LOSS_PLOT_FILE: loss_curve_png([r.train_loss for r in history],
+                                            [r.val_loss if validated else math.nan for r in history],
+                                        title=f"pointnet: training and validation ({len(data.shapes)} shapes)"
+                                        if validated else "pointnet fine-tuned on every trajectory (no validation)")}
     return save_checkpoint(model, out_dir, meta, extra_files=extra, overwrite=overwrite)
 
 
-def finetune(model: PointNetDynamics, dataset: str | Path, config: ShapeGeneralConfig,
+def finetune(model: PointNetDynamics, dataset: str | Path, config: ShapeGeneralConfig | None = None,
              progress: Callable[[EpochRecord], None] | None = None
              ) -> tuple[PointNetDynamics, list[EpochRecord], dict[str, Any], ShapeSet]:
     """Adapt a shape-general model to the shape of ``dataset`` (a few hundred pushes are enough).
 
-    Trajectories (not shapes) are split: a fifth of them pick the best epoch. The model's normalisation is
-    kept. Returns the model bound to the dataset's shape, the history, the split and the data.
+    Args:
+        model: the shape-general model (its weights are not changed; a copy bound to the shape is trained).
+        dataset: pushes of one shape.
+        config: the settings; None: :meth:`ShapeGeneralConfig.for_finetuning`. With
+            ``holdout_trajectories > 0`` that fraction of the trajectories (at least one) is held out, reported
+            as the validation error and picks the best epoch; with 0 every push is trained on, the history's
+            ``val_loss`` is the training loss and the last weights are kept.
+        progress: called after every epoch.
+
+    The model's normalisation is kept. The same seed gives the same weights.
+
+    Returns:
+        The model (eval mode) bound to the dataset's shape, the history, the split
+        (``validation_trajectories``, empty without a hold-out) and the data.
+
+    Raises:
+        DatasetError: the dataset holds several shapes.
     """
+    config = ShapeGeneralConfig.for_finetuning() if config is None else config
     data = load_shape_set([dataset])
     if len(data.shapes) != 1:
         raise DatasetError(f"fine-tuning needs the data of one shape; {str(dataset)!r} holds {len(data.shapes)}.")
     rng = np.random.default_rng(np.random.SeedSequence([config.seed, 23]))
-    trajectories = np.unique(data.trajectory)
-    held = set(rng.choice(trajectories, size=max(1, len(trajectories) // 5), replace=False).tolist())
-    is_val = np.array([t in held for t in data.trajectory])
-    train_part = ShapeSet(data.shapes, data.sources, data.shape_index[~is_val], data.trajectory[~is_val],
-                          data.action[~is_val], data.delta[~is_val])
-    val_part = ShapeSet(data.shapes, data.sources, data.shape_index[is_val], data.trajectory[is_val],
-                        data.action[is_val], data.delta[is_val])
+    held: set[int] = set()
+    if config.holdout_trajectories > 0:
+        trajectories = np.unique(data.trajectory)
+        n_held = max(1, int(round(config.holdout_trajectories * len(trajectories))))
+        held = set(rng.choice(trajectories, size=n_held, replace=False).tolist())
+    is_val = np.isin(data.trajectory, sorted(held))
     bound = model.for_shape(data.shapes[0])
     generator = torch.Generator().manual_seed(int(config.seed))
     with _torch_threads(config.threads):
         torch.manual_seed(int(config.seed))
-        history = _fit(bound, _tensors(train_part), _tensors(val_part), config, rng, generator, progress)
+        val_t = _tensors(_rows(data, is_val)) if held else None
+        history = _fit(bound, _tensors(_rows(data, ~is_val)), val_t, config, rng, generator, progress,
+                       keep_last=not held)
     split = {"validation_trajectories": sorted(int(t) for t in held)}
     return bound.eval(), history, split, data
+
+
+def _rows(data: ShapeSet, rows: np.ndarray) -> ShapeSet:
+    """The transitions of ``data`` where the boolean mask ``rows (N,)`` is true (shapes kept)."""
+    return ShapeSet(data.shapes, data.sources, data.shape_index[rows], data.trajectory[rows], data.action[rows],
+                    data.delta[rows])
 
 
 @dataclass(frozen=True)
@@ -530,7 +589,8 @@ def train_pointnet(datasets: Sequence[str | Path], out_dir: str | Path, config: 
     return ShapeGeneralResult(folder, history, split, len(data.shapes), len(data))
 
 
-def finetune_checkpoint(checkpoint: Any, dataset: str | Path, out_dir: str | Path, config: ShapeGeneralConfig, *,
+def finetune_checkpoint(checkpoint: Any, dataset: str | Path, out_dir: str | Path,
+                        config: ShapeGeneralConfig | None = None, *,
                         callback: Callable[[EpochRecord], None] | None = None, command: str = "",
                         overwrite: bool = False) -> ShapeGeneralResult:
     """Fine-tune a shape-general checkpoint (a loaded :class:`~pushmodels.checkpoint.Checkpoint`) on ``dataset``.
@@ -548,6 +608,7 @@ def finetune_checkpoint(checkpoint: Any, dataset: str | Path, out_dir: str | Pat
                               "shape-general models (pointnet) are fine-tuned. Train a per-shape model with "
                               "`pushctl zoo train` instead.")
     check_out_dir(out_dir, overwrite=overwrite)
+    config = ShapeGeneralConfig.for_finetuning() if config is None else config
     model, history, split, data = finetune(checkpoint.model, dataset, config, progress=callback)
     folder = save_shape_general(model, out_dir, data=data, config=config, history=history, split=split,
                                 command=command, finetuned_from=checkpoint.name, overwrite=overwrite)

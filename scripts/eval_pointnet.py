@@ -7,7 +7,7 @@ and its 95th percentile on the held-out test set ``datasets/test/<shape>-test.h5
 on it): zero-shot, and after ``pushctl zoo finetune`` (its defaults) on the 200 pushes of
 ``datasets/finetune/<shape>.h5`` (seed 2001). Prints a Markdown table, writes ``results/pointnet_unseen.csv``,
 and with ``--record`` stores the numbers in the checkpoint's ``config.json`` (section ``evaluation``) and
-rewrites its card. Takes about two minutes on one CPU thread.
+rewrites its card. Takes about ten minutes on one CPU thread (about a minute of fine-tuning per shape).
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import time
 from pathlib import Path
 
 import numpy as np
@@ -35,23 +36,24 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
     checkpoint = load_checkpoint(args.checkpoint)
-    config = ShapeGeneralConfig(epochs=200, learning_rate=1e-3, shapes_per_batch=1, pushes_per_shape=64,
-                                validation_shapes=0.0, threads=1)
+    config = ShapeGeneralConfig.for_finetuning(threads=1)  # the defaults of `pushctl zoo finetune`
     rows = []
     for name in SHAPES:
         test_path = ROOT / "datasets" / "test" / f"{name}-test.h5"
         tune_path = ROOT / "datasets" / "finetune" / f"{name}.h5"
         test = load_shape_set([test_path])
         zero = evaluate_shape_set(checkpoint.model.for_shape(test.shapes[0]), test)[name]
+        start = time.perf_counter()
         tuned_model, _, _, _ = finetune(checkpoint.model, tune_path, config)  # bound to the shape already
+        seconds = time.perf_counter() - start
         tuned = evaluate_shape_set(tuned_model, test)[name]
         rows.append({"shape": name, "test_set": f"datasets/test/{name}-test.h5",
                      "test_sha256": test.sources[0]["sha256"],
                      "transitions": zero["n"], "zero_shot_mean_mm": round(zero["mean_mm"], 3),
                      "zero_shot_p95_mm": round(zero["p95_mm"], 3), "finetuned_mean_mm": round(tuned["mean_mm"], 3),
-                     "finetuned_p95_mm": round(tuned["p95_mm"], 3)})
+                     "finetuned_p95_mm": round(tuned["p95_mm"], 3), "finetune_s": round(seconds, 1)})
         print(f"{name}: zero-shot {zero['mean_mm']:.2f} mm (p95 {zero['p95_mm']:.2f}), fine-tuned on 200 pushes "
-              f"{tuned['mean_mm']:.2f} mm (p95 {tuned['p95_mm']:.2f})", flush=True)
+              f"{tuned['mean_mm']:.2f} mm (p95 {tuned['p95_mm']:.2f}) in {seconds:.0f} s", flush=True)
     mean_zero = float(np.mean([r["zero_shot_mean_mm"] for r in rows]))
     mean_tuned = float(np.mean([r["finetuned_mean_mm"] for r in rows]))
     print("\n| shape | zero-shot mean [mm] | p95 | fine-tuned (200 pushes) mean [mm] | p95 |\n|---|---|---|---|---|")
