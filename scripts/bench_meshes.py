@@ -32,7 +32,7 @@ from shapely.geometry import Polygon
 from pushdata.errors import SimulationError
 from pushdata.shapes import Shape, get_shape, shape_from_mesh
 from pushdata.shapes.polygon import _ear_clip, _earcut, _merge_by_adjacency, _merge_pairwise
-from pushdata.sim import PushSim, body
+from pushdata.sim import ActionBounds, PushSim, body
 from pushdata.sim.body import collision_pieces
 
 
@@ -112,6 +112,12 @@ def bench_load() -> None:
           f"{reset - built:.3f} s; total {reset - started:.3f} s (target < 2 s)")
 
 
+def _random_action(rng: np.random.Generator, shape: Shape, bounds: ActionBounds) -> np.ndarray:
+    """A uniformly random valid action ``[p, phi, l]`` (reachable index, rad, m)."""
+    return np.array([float(rng.choice(shape.reachable_indices)), rng.uniform(-bounds.max_phi, bounds.max_phi),
+                     rng.uniform(bounds.min_push_length, bounds.max_push_length)])
+
+
 def _ms_per_push(shape: Shape, n_pushes: int, seed: int) -> tuple[float, float, int]:
     """Wall and CPU milliseconds per push, and the number of failed pushes."""
     rng = np.random.default_rng(seed)
@@ -123,9 +129,7 @@ def _ms_per_push(shape: Shape, n_pushes: int, seed: int) -> tuple[float, float, 
         for k in range(n_pushes):
             if k % 10 == 0:
                 sim.reset(seed=int(rng.integers(2**31)))
-            action = np.array([float(rng.choice(shape.reachable_indices)),
-                               rng.uniform(-bounds.max_phi, bounds.max_phi),
-                               rng.uniform(bounds.min_push_length, bounds.max_push_length)])
+            action = _random_action(rng, shape, bounds)
             try:
                 sim.push(action)
             except SimulationError:
@@ -169,11 +173,8 @@ def _outcomes(shape: Shape, n_pushes: int, seed: int) -> np.ndarray:
         bounds = sim.action_bounds
         for k in range(n_pushes):
             sim.reset(seed=seed + k)
-            action = np.array([float(rng.choice(shape.reachable_indices)),
-                               rng.uniform(-bounds.max_phi, bounds.max_phi),
-                               rng.uniform(bounds.min_push_length, bounds.max_push_length)])
             try:
-                result = sim.push(action)
+                result = sim.push(_random_action(rng, shape, bounds))
                 rows.append(result.state_after - result.state_before)
             except SimulationError:
                 rows.append(np.full(3, np.nan))

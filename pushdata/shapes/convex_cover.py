@@ -13,6 +13,8 @@ Lien and Amato's approximate convex decomposition (2006), restricted to cuts bet
 3. A part whose concavity is at most ``tolerance`` becomes a piece (its convex hull). Otherwise it is cut
    along a diagonal from its deepest vertex (the notch) to the vertex that leaves the two halves least
    concave (ties: the shorter cut), and both halves go back to step 2.
+4. Cutting from the deepest notch is greedy, so every cut whose two sides together pass step 3 is undone
+   (a gear's teeth: 56 pieces without this step, 33 with it; the exact decomposition has 31).
 
 Every cut joins two vertices of the polygon, so the pieces' corners are the polygon's own vertices, and the
 union of the pieces covers the polygon and lies within ``tolerance`` of it. Pure numpy, shapely and scipy.

@@ -77,10 +77,10 @@ COLLISION_CONCAVITY_TOLERANCE_M = 1e-3
 of the (simplified) outline if it then reaches at most this far (m) beyond it
 (:func:`pushdata.shapes.convex_cover.approximate_convex_decomposition`). 1 mm is the collision margin, the
 radius by which every convex corner is rounded anyway. A smooth 400-vertex cam then has 3 pieces instead of
-the exact decomposition's 9 and pushes as fast as U; the outcomes of 40 random pushes moved by 0.29 mm on
-average (p95 1.2 mm), as much as they move between two exact decompositions of the same outline (0.31 mm,
-p95 1.4 mm: contacts on the faces between pieces differ). See BENCHMARKS.md, "Real meshes". Zero turns the
-approximation off (exact pieces only)."""
+the exact decomposition's 9 and pushes as fast as U (1.05x). Over 60 random pushes its outcomes moved by
+0.17 mm on average (p95 0.60 mm) from the exact geometry, 7x less than between two exact decompositions of the
+same outline (1.19 mm: contacts on the faces between pieces differ); ``scripts/bench_meshes.py --part
+fidelity``, BENCHMARKS.md "Real meshes". Zero turns the approximation off (exact pieces only)."""
 
 OBJECT_RGBA = (0.15, 0.35, 0.85, 1.0)
 """Colour (RGBA, 0..1) of the pushed object, in the simulator's window and in rendered frames."""
