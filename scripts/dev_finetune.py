@@ -1,0 +1,82 @@
+"""Development shapes for fine-tuning choices: zero-shot and fine-tuned errors of a shape-general checkpoint.
+
+Usage: python scripts/dev_finetune.py [--checkpoint pushmodels/zoo/pointnet-any] [--zero-shot-only]
+
+The fine-tuning defaults (``ShapeGeneralConfig.for_finetuning``) and any change of the shape-general model are
+chosen on these shapes, never on ``datasets/test``: ``shapes/handmade/T.json`` and nine generated letters
+(``pushctl shape random --count 25 --seed 7 --family letter``, numbers 3, 5, 6, 8, 9, 10, 18, 23 and 24; none is
+in ``shapes/family``, seed 0). Each gets 200 pushes to fine-tune on (20 trajectories, seed 3001) and 500 to
+score (50 trajectories, seed 3002), built once into ``data/dev/`` (gitignored, about 3 minutes). Prints one
+line per shape and the means; about 8 minutes with fine-tuning, on one CPU thread.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+DEV = ROOT / "data" / "dev"
+LETTERS = (3, 5, 6, 8, 9, 10, 18, 23, 24)
+
+
+def _build_dev_data() -> list[str]:
+    """Write the dev shapes and their two datasets each into ``data/dev`` unless they are there."""
+    letters = DEV / "letters"
+    if not letters.is_dir():
+        subprocess.run(["pushctl", "shape", "random", "--count", "25", "--seed", "7", "--family", "letter",
+                        "--out", str(letters)], check=True)
+    names = ["T"]
+    shutil.copyfile(ROOT / "shapes" / "handmade" / "T.json", DEV / "T.json")
+    for index in LETTERS:
+        name = f"letter-s7-{index:04d}"
+        shutil.copyfile(letters / f"{name}.json", DEV / f"{name}.json")
+        names.append(name)
+    for name in names:
+        for suffix, trajectories, seed in (("", 20, 3001), ("-test", 50, 3002)):
+            out = DEV / f"{name}{suffix}.h5"
+            if not out.is_file():
+                subprocess.run(["pushctl", "dataset", "build", "--shape", str(DEV / f"{name}.json"),
+                                "--trajectories", str(trajectories), "--seed", str(seed), "--workers", "1",
+                                "--out", str(out)], check=True)
+    return names
+
+
+def main() -> None:
+    import torch
+
+    from pushmodels.checkpoint import load_checkpoint
+    from pushmodels.shape_general import ShapeGeneralConfig, evaluate_shape_set, finetune, load_shape_set
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--checkpoint", type=Path, default=ROOT / "pushmodels" / "zoo" / "pointnet-any")
+    parser.add_argument("--zero-shot-only", action="store_true", help="skip fine-tuning (seconds, not minutes)")
+    args = parser.parse_args()
+    DEV.mkdir(parents=True, exist_ok=True)
+    names = _build_dev_data()
+    torch.set_num_threads(1)
+    checkpoint = load_checkpoint(args.checkpoint)
+    config = ShapeGeneralConfig.for_finetuning(threads=1)
+    zero_shot, tuned = [], []
+    for name in names:
+        test = load_shape_set([DEV / f"{name}-test.h5"])
+        error = evaluate_shape_set(checkpoint.model.for_shape(test.shapes[0]), test)[name]["mean_mm"]
+        zero_shot.append(error)
+        line = f"{name}: zero-shot {error:.2f} mm"
+        if not args.zero_shot_only:
+            model, _, _, _ = finetune(checkpoint.model, DEV / f"{name}.h5", config)
+            tuned.append(evaluate_shape_set(model, test)[name]["mean_mm"])
+            line += f", fine-tuned on 200 pushes {tuned[-1]:.2f} mm"
+        print(line, flush=True)
+    summary = f"mean over {len(names)} dev shapes: zero-shot {np.mean(zero_shot):.2f} mm"
+    if tuned:
+        summary += f", fine-tuned {np.mean(tuned):.2f} mm (worst {max(tuned):.2f})"
+    print(summary)
+
+
+if __name__ == "__main__":
+    main()
