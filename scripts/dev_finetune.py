@@ -16,6 +16,7 @@ import argparse
 import shutil
 import subprocess
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -50,6 +51,7 @@ def main() -> None:
     import torch
 
     from pushmodels.checkpoint import load_checkpoint
+    from pushmodels.pointnet import PointNetDynamics
     from pushmodels.shape_general import ShapeGeneralConfig, evaluate_shape_set, finetune, load_shape_set
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -59,16 +61,16 @@ def main() -> None:
     DEV.mkdir(parents=True, exist_ok=True)
     names = _build_dev_data()
     torch.set_num_threads(1)
-    checkpoint = load_checkpoint(args.checkpoint)
+    shape_general = cast(PointNetDynamics, load_checkpoint(args.checkpoint).model)
     config = ShapeGeneralConfig.for_finetuning(threads=1)
     zero_shot, tuned = [], []
     for name in names:
         test = load_shape_set([DEV / f"{name}-test.h5"])
-        error = evaluate_shape_set(checkpoint.model.for_shape(test.shapes[0]), test)[name]["mean_mm"]
+        error = evaluate_shape_set(shape_general.for_shape(test.shapes[0]), test)[name]["mean_mm"]
         zero_shot.append(error)
         line = f"{name}: zero-shot {error:.2f} mm"
         if not args.zero_shot_only:
-            model, _, _, _ = finetune(checkpoint.model, DEV / f"{name}.h5", config)
+            model, _, _, _ = finetune(shape_general, DEV / f"{name}.h5", config)
             tuned.append(evaluate_shape_set(model, test)[name]["mean_mm"])
             line += f", fine-tuned on 200 pushes {tuned[-1]:.2f} mm"
         print(line, flush=True)
