@@ -68,10 +68,10 @@ def random_command(
     seed: int = typer.Option(0, help="Seed: shape i comes from SeedSequence([seed, i])."),
     out: Path = typer.Option(..., "--out", "-o", help="Folder for the JSON shape files."),
     family: str = typer.Option(None, help="Comma-separated families (default: all of convex, star, letter, "
-                                          "cam, bar, in turn)."),
+                                          "cam, bar, notched, in turn)."),
     overwrite: bool = typer.Option(False, help="Replace shape files that already exist."),
 ) -> None:
-    """Generate seeded random pushable shapes (five families, 0.08-0.22 m across) as JSON shape files."""
+    """Generate seeded random pushable shapes (six families, 0.08-0.22 m across) as JSON shape files."""
     from pushdata.shapes.generate import random_shapes, write_shape_files
 
     families = [f.strip() for f in family.split(",") if f.strip()] if family else None

@@ -1,4 +1,4 @@
-"""A seeded procedural generator of pushable simple polygons, in five families.
+"""A seeded procedural generator of pushable simple polygons, in six families.
 
 Families (:data:`FAMILIES`):
 
@@ -9,6 +9,11 @@ Families (:data:`FAMILIES`):
 - ``cam``: smooth rounded outlines, ``r(a) = 1 + c2 cos(2a + f2) + c3 cos(3a + f3)`` sampled at 48 angles
   (cams, eggs, rounded triangles).
 - ``bar``: thin bars, a rectangle of aspect 2.5-5 with optionally chamfered or rounded ends.
+- ``notched``: notched blocks (brackets, clips, slotted parts): a rectangle of aspect 1-2 with notches cut into
+  one to four of its sides, one or two per side, each rectangular, V-shaped or trapezoidal, its mouth 20-60 %
+  of the side and its depth 10-60 % of the block across, leaving a wall of at least 15 % where notches face
+  each other. These are the concave channels (a rod pushing between two walls, or into a V) the other families
+  have few of.
 
 Every shape is scaled so that its longer bounding-box side is drawn uniformly in ``[0.08, 0.22]`` m, passes the
 same validation as a user's shape (:class:`~pushdata.shapes.shape.Shape`, built from the JSON file it is
@@ -110,8 +115,50 @@ def _bar(rng: np.random.Generator) -> np.ndarray:
     return np.array(right + left, dtype=float)
 
 
+_NOTCH_PROFILES = ("rect", "v", "trapezoid")
+
+
+def _notched(rng: np.random.Generator) -> np.ndarray:
+    width, height = 1.0, rng.uniform(0.5, 1.0)
+    corners = np.array([(0.0, 0.0), (width, 0.0), (width, height), (0.0, height)])
+    n_sides = int(rng.integers(1, 5))
+    sides = set(rng.choice(4, size=n_sides, replace=False).tolist())
+    depth_of_side: dict[int, float] = {}
+    for side in sorted(sides):  # opposite notches together leave a wall of at least 15 % of the block
+        across = height if side % 2 == 0 else width
+        opposite = depth_of_side.get((side + 2) % 4, 0.0)
+        depth_of_side[side] = min(rng.uniform(0.1, 0.6) * across, 0.85 * across - opposite)
+    outline: list[np.ndarray] = []
+    for side in range(4):  # counter-clockwise: bottom, right, top, left; notches go inwards (to the left)
+        start, end = corners[side], corners[(side + 1) % 4]
+        along = end - start
+        length = float(np.linalg.norm(along))
+        tangent = along / length
+        inward = np.array([-tangent[1], tangent[0]])
+        outline.append(start)
+        if side not in sides:
+            continue
+        n_notches = 2 if length > 0.7 and rng.uniform() < 0.3 else 1
+        slots = np.linspace(0.0, 1.0, n_notches + 1)
+        for k in range(n_notches):
+            mouth = rng.uniform(0.2, 0.6) * length / n_notches
+            low, high = slots[k] * length + 0.1 * length / n_notches, slots[k + 1] * length - 0.1 * length / n_notches
+            centre = rng.uniform(low + 0.5 * mouth, max(low + 0.5 * mouth, high - 0.5 * mouth))
+            depth = depth_of_side[side] * (rng.uniform(0.6, 1.0) if n_notches > 1 else 1.0)
+            profile = str(rng.choice(_NOTCH_PROFILES))
+            if profile == "rect":
+                local = [(-0.5 * mouth, 0.0), (-0.5 * mouth, depth), (0.5 * mouth, depth), (0.5 * mouth, 0.0)]
+            elif profile == "v":
+                local = [(-0.5 * mouth, 0.0), (0.0, depth), (0.5 * mouth, 0.0)]
+            else:
+                floor = rng.uniform(0.2, 0.6) * mouth
+                local = [(-0.5 * mouth, 0.0), (-0.5 * floor, depth), (0.5 * floor, depth), (0.5 * mouth, 0.0)]
+            outline += [start + (centre + u) * tangent + v * inward for u, v in local]
+    return np.array(outline, dtype=float)
+
+
 FAMILIES: dict[str, Callable[[np.random.Generator], np.ndarray]] = {
-    "convex": _convex, "star": _star, "letter": _letter, "cam": _cam, "bar": _bar,
+    "convex": _convex, "star": _star, "letter": _letter, "cam": _cam, "bar": _bar, "notched": _notched,
 }
 """Family name -> outline sampler (unit-sized outline; scaled afterwards)."""
 

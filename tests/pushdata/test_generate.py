@@ -45,6 +45,17 @@ def test_shape_files_load_back_as_the_same_user_shapes(tmp_path: Path) -> None:
         write_shape_files(shapes, tmp_path / "shapes")
 
 
+def test_notched_blocks_are_blocks_with_notches_cut_in() -> None:
+    from shapely.geometry import Polygon
+
+    shapes = random_shapes(30, seed=4, families=["notched"])
+    for shape in shapes:
+        outline = Polygon(shape.polygon_body)
+        assert shape.area < 0.97 * outline.convex_hull.area, shape.name  # at least one notch, not a rectangle
+        assert shape.area > 0.35 * outline.convex_hull.area, shape.name  # walls are left between the notches
+    assert len({len(s.polygon_body) for s in shapes}) > 4  # one to four sides notched, three notch profiles
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("family", sorted(FAMILIES))
 def test_each_family_is_pushable_in_the_simulator(family: str) -> None:
