@@ -29,7 +29,7 @@ def _command() -> str:
 
 
 def _config(epochs: int | None, lr: float | None, seed: int, threads: int | None, *,
-            finetuning: bool, holdout: float | None = None) -> ShapeGeneralConfig:
+            finetuning: bool, holdout: float | None = None, views: int | None = None) -> ShapeGeneralConfig:
     from pushmodels.shape_general import ShapeGeneralConfig
 
     options: dict[str, Any] = {"seed": seed}
@@ -41,6 +41,8 @@ def _config(epochs: int | None, lr: float | None, seed: int, threads: int | None
         options["learning_rate"] = lr
     if holdout is not None:
         options["holdout_trajectories"] = holdout
+    if views is not None:
+        options["views"] = views
     if finetuning:  # one shape: the library's fine-tuning defaults
         return ShapeGeneralConfig.for_finetuning(**options)
     return ShapeGeneralConfig(**options)
@@ -66,12 +68,15 @@ def finetune_command(
     checkpoint: str = typer.Argument(..., help="A shape-general checkpoint: pointnet-any or a folder."),
     dataset: Path = typer.Option(..., help="Pushes of the new shape (a few hundred are enough)."),
     out: Path = typer.Option(..., "--out", "-o", help="Folder of the fine-tuned checkpoint."),
-    epochs: int = typer.Option(None, help="Epochs (default 1600: about a minute for 200 pushes)."),
+    epochs: int = typer.Option(None, help="Epochs (default 800: about 30 s for 200 pushes)."),
     lr: float = typer.Option(None, help="Peak learning rate (default 5e-4)."),
     holdout: float = typer.Option(None, help="Fraction of the trajectories held out to report a validation error "
                                              "and keep the best epoch (default 0: train on all, keep the last)."),
     seed: int = typer.Option(0, help="Seed of the split, the batches and the augmentations."),
     threads: int = typer.Option(None, help="torch CPU threads (default 1)."),
+    views: int = typer.Option(None, help="Body frames the fine-tuned model averages its prediction over (default "
+                                         "4: two turns, each also mirrored; 1: a single pass, 4x faster "
+                                         "planning)."),
     overwrite: bool = typer.Option(False, help="Replace an existing checkpoint folder."),
 ) -> None:
     """Adapt a shape-general model to one shape with a few hundred of its pushes."""
@@ -80,7 +85,7 @@ def finetune_command(
     from pushmodels.shape_general import finetune_checkpoint
 
     check_out_dir(out, overwrite=overwrite)
-    config = _config(epochs, lr, seed, threads, finetuning=True, holdout=holdout)
+    config = _config(epochs, lr, seed, threads, finetuning=True, holdout=holdout, views=views)
     loaded = pushmodels.resolve_checkpoint(checkpoint)
     if not getattr(loaded.model, "shape_general", False):  # before the progress bar
         from pushmodels.errors import CheckpointError

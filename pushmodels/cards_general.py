@@ -19,6 +19,14 @@ def _datasets_digest(datasets: list[dict[str, Any]]) -> str:
     return hashlib.sha256("".join(str(d.get("sha256")) for d in datasets).encode()).hexdigest()
 
 
+def _families_text(family: dict[str, Any]) -> str:
+    """``"40 convex, 140 letter, ..."`` from the family record (older checkpoints list the five first families)."""
+    counts = family.get("families")
+    if not counts:
+        return "convex, star, letter, cam, bar"
+    return ", ".join(f"{n} {name}" for name, n in counts.items())
+
+
 def shape_general_card(meta: dict[str, Any], *, name: str, front_matter: Any, license: str,
                        tags: tuple[str, ...]) -> str:
     """The card text of shape-general checkpoint ``name``; :mod:`pushmodels.cards` passes its YAML writer, license
@@ -56,7 +64,7 @@ def shape_general_card(meta: dict[str, Any], *, name: str, front_matter: Any, li
              "push seen from the body (contact point and normal, the outline around the contact, free ray lengths, "
              "push direction and length) it predicts the body-frame displacement `[dx, dy, dtheta]`, composed onto "
              "the pose.", "",
-             f"Trained on {family.get('n_shapes')} generated shapes (`shapes/family`: convex, star, letter, cam, bar; "
+             f"Trained on {family.get('n_shapes')} generated shapes (`shapes/family`: {_families_text(family)}; "
              f"{family.get('size_range_m', [0, 0])[0]:.2f}-{family.get('size_range_m', [0, 0])[1]:.2f} m), "
              f"{len(split.get('validation_shapes', []))} of them held out to pick the epoch: "
              f"{val_mm:.2f} mm per point on those after {metrics.get('epochs_run')} epochs "
@@ -80,7 +88,7 @@ def shape_general_card(meta: dict[str, Any], *, name: str, front_matter: Any, li
               'model = checkpoint.model.for_shape(pushdata.get_shape("my_part.json"))   # the same weights, your shape',
               "```", "A shape whose size, bounding-box aspect or area lies outside the training family gets a "
               "warning line.", "", "## Retrain", "", "```",
-              "pushctl shape random --count 200 --seed 0 --out shapes/family",
+              "# the shape files are in git: shapes/family/README.md gives the commands that wrote them",
               "pushctl dataset build --shape shapes/family --trajectories 20 --seed 0 --workers 2 --out data/family",
               str(train.get("command") or "pushctl zoo train --model pointnet --dataset data/family"), "```", ""]
     return front_matter(header) + "\n" + "\n".join(lines)

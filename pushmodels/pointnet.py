@@ -37,10 +37,11 @@ from pushdata.shapes.polygon import points_at_arc
 from pushmodels._registry import register_model
 from pushmodels.base import DynamicsModel, set_statistics
 from pushmodels.features import PUSH_GEOMETRY_NAMES, point_index, push_geometry
-from pushmodels.planar import relative_pose
+from pushmodels.planar import relative_pose, rotate
 
 __all__ = ["PointNetDynamics", "ShapeEncoder", "N_OUTLINE", "ARC_OFFSETS_M", "shape_tables", "N_PUSH_FEATURES",
-           "push_features", "static_rows"]
+           "push_features", "static_rows", "rotate_pairs", "mirror_rows", "mirror_push", "rotate_push", "view_frames",
+           "MAX_VIEWS"]
 
 N_OUTLINE = 64
 """Outline samples the encoder reads per shape."""
@@ -57,6 +58,12 @@ N_VECTOR_COLUMNS = 4 + 2 * 6
 N_PUSH_FEATURES = 10
 """Per-push features: d_x, d_y, l, c x d, c . d, cos phi, sin phi, l d_x, l d_y, l (c x d)."""
 _GLOBAL_SCALE = (0.01, 0.05)  # m^2 and m: area and radius of gyration are divided by these
+PUSH_PAIRS = (0, 7)
+"""Columns of the push features that are (x, y) vectors: ``(d_x, d_y)`` and ``(l d_x, l d_y)``."""
+PUSH_ODD = (3, 6, 9)
+"""Columns of the push features that change sign under a mirror: ``c x d``, ``sin phi``, ``l (c x d)``."""
+MAX_VIEWS = 16
+"""Most body frames :class:`PointNetDynamics` averages its prediction over."""
 
 
 def static_rows(polygon: np.ndarray, arcs: np.ndarray) -> np.ndarray:
@@ -128,6 +135,58 @@ def shape_tables(shape: Shape) -> dict[str, np.ndarray]:
     }
 
 
+# ---------------------------------------------------------------------- the symmetries of planar pushing
+def rotate_pairs(values: torch.Tensor, angle: torch.Tensor, n_pairs: int | None = None) -> torch.Tensor:
+    """Rotate the first ``n_pairs`` ``(x, y)`` column pairs of ``values (B, F)`` (all when None) by per-row angles
+    ``(B,)`` (rad, counter-clockwise); the other columns are copied."""
+    width = values.shape[1] if n_pairs is None else 2 * n_pairs
+    out = values.clone()
+    pairs = values[:, :width].reshape(len(values), -1, 2)
+    out[:, :width] = rotate(pairs, angle[:, None]).reshape(len(values), width)
+    return out
+
+
+def mirror_rows(static: torch.Tensor) -> torch.Tensor:
+    """Per-point rows ``(B, F)`` of :func:`static_rows` mirrored about the body x axis: y components negate, the
+    arc offsets and the rays reverse order (clockwise becomes counter-clockwise)."""
+    out = static.clone()
+    out[:, 1:N_VECTOR_COLUMNS:2] = -out[:, 1:N_VECTOR_COLUMNS:2]
+    offsets = out[:, 4:N_VECTOR_COLUMNS].reshape(len(out), len(ARC_OFFSETS_M), 2)
+    out[:, 4:N_VECTOR_COLUMNS] = offsets.flip(1).reshape(len(out), -1)
+    out[:, N_VECTOR_COLUMNS:] = out[:, N_VECTOR_COLUMNS:].flip(1)
+    return out
+
+
+def mirror_push(push: torch.Tensor) -> torch.Tensor:
+    """Push features ``(B, 10)`` of the push mirrored about the body x axis."""
+    out = push.clone()
+    for column in PUSH_PAIRS:
+        out[:, column + 1] = -out[:, column + 1]
+    for column in PUSH_ODD:
+        out[:, column] = -out[:, column]
+    return out
+
+
+def rotate_push(push: torch.Tensor, angle: torch.Tensor) -> torch.Tensor:
+    """Push features ``(B, 10)`` with the body frame turned by per-row angles ``(B,)`` (rad)."""
+    out = push.clone()
+    for column in PUSH_PAIRS:
+        out[:, column:column + 2] = rotate_pairs(push[:, column:column + 2], angle)
+    return out
+
+
+def view_frames(views: int) -> list[tuple[float, bool]]:
+    """The body frames ``(angle in rad, mirrored)`` a prediction with ``views`` views is averaged over.
+
+    One view is the body frame itself; an even number ``2 k`` is ``k`` rotations evenly spaced over the turn,
+    each as it is and mirrored.
+    """
+    if views == 1:
+        return [(0.0, False)]
+    turns = views // 2
+    return [(2 * math.pi * k / turns, mirrored) for k in range(turns) for mirrored in (False, True)]
+
+
 def _widths(name: str, value: Any) -> tuple[int, ...]:
     if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or not value:
         raise ConfigError(f"{name} must be a non-empty list of layer widths, got {value!r}.")
@@ -177,6 +236,13 @@ class PointNetDynamics(DynamicsModel):
         hidden: widths of the dynamics MLP's hidden layers.
         encoder: widths of the encoder's per-point MLP.
         embed_dim: size of the shape embedding.
+        views: body frames the prediction is averaged over (:func:`view_frames`; frame averaging, as test-time
+            augmentation): 1, or an even number up to :data:`MAX_VIEWS`. The network sees every push in each
+            frame (turned, and mirrored with its shape) and the displacements are turned back and averaged, so
+            the result is closer to exactly invariant and has less variance, at ``views`` times the compute.
+            Training steps (:mod:`pushmodels.shape_general`, :mod:`pushmodels.train`) are single-frame.
+            ``pushctl zoo finetune`` sets 4: a model fine-tuned on a few hundred pushes is less equivariant
+            than the pretrained one.
 
     Attributes:
         invariant: ``True`` (see :meth:`displacement`). shape_general: ``True``: the weights hold for every
@@ -190,11 +256,16 @@ class PointNetDynamics(DynamicsModel):
     global_features: torch.Tensor
 
     def __init__(self, shape: Shape, hidden: Sequence[int] = (256, 256, 256), encoder: Sequence[int] = (64, 128, 256),
-                 embed_dim: int = 128) -> None:
+                 embed_dim: int = 128, views: int = 1) -> None:
         super().__init__(shape, pose_inputs=False)
         self.hidden = _widths("hidden", hidden)
         self.encoder_widths = _widths("encoder", encoder)
         self.embed_dim = _widths("embed_dim", [embed_dim])[0]
+        if (isinstance(views, bool) or not isinstance(views, (int, np.integer))
+                or not (views == 1 or (2 <= views <= MAX_VIEWS and views % 2 == 0))):
+            raise ConfigError(f"views={views!r} must be 1 or an even number up to {MAX_VIEWS} (rotations, each "
+                              "also mirrored).")
+        self.views: int = int(views)
         tables = shape_tables(shape)
         self.register_buffer("static_table", torch.tensor(tables["static"], dtype=torch.float32), persistent=False)
         self.register_buffer("outline", torch.tensor(tables["outline"], dtype=torch.float32), persistent=False)
@@ -211,6 +282,7 @@ class PointNetDynamics(DynamicsModel):
         self.output_layer = nn.Linear(self.hidden[-1], 3)
         self.act = nn.SiLU()
         self._cached_embedding: torch.Tensor | None = None
+        self._cached_views: tuple[int, torch.Tensor, torch.Tensor] | None = None
 
     # ------------------------------------------------------------------ binding and caching
     def for_shape(self, shape: Shape) -> PointNetDynamics:
@@ -221,8 +293,9 @@ class PointNetDynamics(DynamicsModel):
         return bound.to(self.device).train(self.training)
 
     def train(self, mode: bool = True) -> PointNetDynamics:
-        """Switch mode; forgets the cached embedding (weights may change while training)."""
+        """Switch mode; forgets the cached embeddings (weights may change while training)."""
         self._cached_embedding = None
+        self._cached_views = None
         return super().train(mode)
 
     def embedding(self) -> torch.Tensor:
@@ -236,7 +309,33 @@ class PointNetDynamics(DynamicsModel):
 
     def _load_from_state_dict(self, *args: Any, **kwargs: Any) -> None:  # new weights: a new embedding
         self._cached_embedding = None
+        self._cached_views = None
         super()._load_from_state_dict(*args, **kwargs)
+
+    def _view_tables(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """Per view: the bound shape's per-point rows ``(V, n_p, F)`` and embedding ``(V, embed_dim)`` in that
+        frame; cached in eval mode, like :meth:`embedding`."""
+        cached = self._cached_views
+        if (cached is not None and not self.training and cached[0] == self.views
+                and cached[1].device == self.outline.device):
+            return cached[1], cached[2]
+        frames = view_frames(self.views)
+        tables, outlines = [], []
+        for angle, mirrored in frames:
+            rows, outline = self.static_table, self.outline
+            if mirrored:
+                rows = mirror_rows(rows)
+                outline = outline * outline.new_tensor([1.0, -1.0, 1.0, -1.0, 1.0])
+            turn = rows.new_full((len(rows),), angle)
+            tables.append(rotate_pairs(rows, turn, N_VECTOR_COLUMNS // 2))
+            vectors = rotate_pairs(outline[:, :4], outline.new_full((len(outline),), angle))
+            outlines.append(torch.cat([vectors, outline[:, 4:]], dim=1))
+        with torch.inference_mode(False), torch.set_grad_enabled(self.training):
+            embeddings = self.encoder(torch.stack(outlines), self.global_features.expand(len(frames), -1))
+        result = (torch.stack(tables), embeddings)
+        if not self.training:
+            self._cached_views = (self.views, *result)
+        return result
 
     # ------------------------------------------------------------------ the network
     def network_batch(self, static: torch.Tensor, push: torch.Tensor, embedding: torch.Tensor) -> torch.Tensor:
@@ -269,8 +368,22 @@ class PointNetDynamics(DynamicsModel):
         """Body-frame displacements ``(B, 3)`` ``[dx_body (m), dy_body (m), dtheta (rad)]`` of actions ``(B, 3)``.
 
         The same for every world pose. ``p`` is rounded and taken modulo ``n_p``; no validation (hot path).
+        With ``views > 1`` the average over :func:`view_frames` (each turned back to the body frame).
         """
-        return self.network(*self.features(None, action, point_index_)) * self.output_std + self.output_mean
+        push, p = self.features(None, action, point_index_)
+        if self.views == 1:
+            return self.network(push, p) * self.output_std + self.output_mean
+        tables, embeddings = self._view_tables()
+        total = torch.zeros(len(p), 3, dtype=push.dtype, device=push.device)
+        for k, (angle, mirrored) in enumerate(view_frames(self.views)):
+            seen = mirror_push(push) if mirrored else push
+            turn = seen.new_full((len(p),), angle)
+            seen = rotate_push(seen, turn)
+            out = self.network_batch(tables[k].index_select(0, p), seen, embeddings[k].expand(len(p), -1))
+            out = out * self.output_std + self.output_mean
+            out = torch.cat([rotate_pairs(out[:, :2], -turn), out[:, 2:]], dim=1)
+            total += out * out.new_tensor([1.0, -1.0, -1.0]) if mirrored else out
+        return total / len(embeddings)
 
     def predict_delta(self, state: torch.Tensor, action: torch.Tensor,
                       point_index: torch.Tensor | None = None) -> torch.Tensor:
@@ -298,5 +411,10 @@ class PointNetDynamics(DynamicsModel):
                 f"shape: {N_OUTLINE} outline [x, y, n_x, n_y, 0] + cloud [x, y, 0, 0, 1] tokens, area, gyration"]
 
     def config(self) -> dict[str, Any]:
-        """Architecture options: ``hidden``, ``encoder``, ``embed_dim``."""
-        return {"hidden": list(self.hidden), "encoder": list(self.encoder_widths), "embed_dim": self.embed_dim}
+        """Architecture options: ``hidden``, ``encoder``, ``embed_dim`` and ``views`` (only when not 1, so the
+        configs of single-view checkpoints stay as they were)."""
+        config: dict[str, Any] = {"hidden": list(self.hidden), "encoder": list(self.encoder_widths),
+                                  "embed_dim": self.embed_dim}
+        if self.views != 1:
+            config["views"] = self.views
+        return config

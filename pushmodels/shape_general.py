@@ -30,11 +30,18 @@ from pushdata.config import check_config_keys
 from pushmodels.base import set_statistics
 from pushmodels.planar import mean_point_distance, relative_pose, rotate
 from pushmodels.pointnet import (
-    ARC_OFFSETS_M,
+    MAX_VIEWS,
     N_VECTOR_COLUMNS,
+    PUSH_ODD,
+    PUSH_PAIRS,
     PointNetDynamics,
+    mirror_push,
+    mirror_rows,
     push_features,
+    rotate_pairs,
+    rotate_push,
     shape_tables,
+    view_frames,
 )
 from pushmodels.train import _Best, _torch_threads
 
@@ -61,6 +68,9 @@ class ShapeGeneralConfig:
             shape such as M that is the shape itself, turned).
         seed: seeds the split, the batches, the augmentations and the initial weights.
         threads: torch CPU threads (None: torch's default; 1 is fastest for this model on a shared CPU).
+        views: the trained model's prediction is averaged over this many body frames
+            (:attr:`PointNetDynamics.views`: 1, or an even number of turned and mirrored frames); the training
+            steps themselves are single-frame. A fine-tuned model keeps its value; 1 keeps the model as it was.
         model: architecture options of :class:`~pushmodels.pointnet.PointNetDynamics`.
     """
 
@@ -75,6 +85,7 @@ class ShapeGeneralConfig:
     mirror: bool = True
     seed: int = 0
     threads: int | None = 1
+    views: int = 1
     model: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -86,6 +97,10 @@ class ShapeGeneralConfig:
             raise ConfigError("ShapeGeneralConfig: learning_rate must be in (0, 1] and weight_decay in [0, 1].")
         if not 0 <= self.validation_shapes < 1:
             raise ConfigError(f"ShapeGeneralConfig.validation_shapes={self.validation_shapes!r} must be in [0, 1).")
+        if isinstance(self.views, bool) or not isinstance(self.views, int) or not (
+                self.views == 1 or (2 <= self.views <= MAX_VIEWS and self.views % 2 == 0)):
+            raise ConfigError(f"ShapeGeneralConfig.views={self.views!r} must be 1 or an even number up to "
+                              f"{MAX_VIEWS}.")
         if not 0 <= self.holdout_trajectories < 1:
             raise ConfigError(f"ShapeGeneralConfig.holdout_trajectories={self.holdout_trajectories!r} must be in "
                               "[0, 1) (0: fine-tune on every trajectory).")
@@ -116,8 +131,8 @@ class ShapeGeneralConfig:
 
 
 _FINETUNE_DEFAULTS: dict[str, Any] = {
-    "epochs": 1600, "learning_rate": 5e-4, "weight_decay": 0.0, "shapes_per_batch": 1, "pushes_per_shape": 64,
-    "validation_shapes": 0.0, "holdout_trajectories": 0.0, "rotate": True, "mirror": True,
+    "epochs": 800, "learning_rate": 5e-4, "weight_decay": 0.0, "shapes_per_batch": 1, "pushes_per_shape": 64,
+    "validation_shapes": 0.0, "holdout_trajectories": 0.0, "rotate": True, "mirror": True, "views": 4,
 }
 
 
@@ -140,6 +155,12 @@ class ShapeSet:
 
     def __len__(self) -> int:
         return len(self.action)
+
+    def trajectories(self, numbers: Sequence[int]) -> ShapeSet:
+        """The transitions of the given trajectory numbers (of every shape; shapes kept)."""
+        rows = np.isin(self.trajectory, np.asarray(list(numbers), dtype=np.int64))
+        return ShapeSet(self.shapes, self.sources, self.shape_index[rows], self.trajectory[rows], self.action[rows],
+                        self.delta[rows])
 
     def subset(self, shapes: Sequence[int]) -> ShapeSet:
         """The transitions of the given shape numbers, renumbered ``0..len(shapes)-1``."""
@@ -224,48 +245,6 @@ def _tensors(data: ShapeSet) -> _Tensors:
     )
 
 
-def _rotate_pairs(values: torch.Tensor, angle: torch.Tensor, n_pairs: int | None = None) -> torch.Tensor:
-    """Rotate the first ``n_pairs`` ``(x, y)`` column pairs of ``values (B, F)`` (all when None) by per-row angles
-    ``(B,)`` (rad, :func:`pushmodels.planar.rotate`); the other columns are copied."""
-    width = values.shape[1] if n_pairs is None else 2 * n_pairs
-    out = values.clone()
-    pairs = values[:, :width].reshape(len(values), -1, 2)
-    out[:, :width] = rotate(pairs, angle[:, None]).reshape(len(values), width)
-    return out
-
-
-_N_OFFSETS = len(ARC_OFFSETS_M)
-_PUSH_PAIRS = (0, 7)  # columns of (d_x, d_y) and (l d_x, l d_y) in the push features
-_PUSH_ODD = (3, 6, 9)  # c x d, sin phi, l (c x d): change sign under a mirror
-
-
-def _mirror_static(static: torch.Tensor) -> torch.Tensor:
-    """Mirror per-point rows about the body x axis: y components negate, the arc offsets and the rays reverse
-    order (clockwise becomes counter-clockwise)."""
-    out = static.clone()
-    out[:, 1:N_VECTOR_COLUMNS:2] = -out[:, 1:N_VECTOR_COLUMNS:2]
-    offsets = out[:, 4:N_VECTOR_COLUMNS].reshape(len(out), _N_OFFSETS, 2)
-    out[:, 4:N_VECTOR_COLUMNS] = offsets.flip(1).reshape(len(out), -1)
-    out[:, N_VECTOR_COLUMNS:] = out[:, N_VECTOR_COLUMNS:].flip(1)
-    return out
-
-
-def _mirror_push(push: torch.Tensor) -> torch.Tensor:
-    out = push.clone()
-    for column in _PUSH_PAIRS:
-        out[:, column + 1] = -out[:, column + 1]
-    for column in _PUSH_ODD:
-        out[:, column] = -out[:, column]
-    return out
-
-
-def _augment_push(push: torch.Tensor, angle: torch.Tensor) -> torch.Tensor:
-    out = push.clone()
-    for column in _PUSH_PAIRS:
-        out[:, column:column + 2] = _rotate_pairs(push[:, column:column + 2], angle)
-    return out
-
-
 def _predict(model: PointNetDynamics, data: _Tensors, rows: torch.Tensor, shapes: torch.Tensor,
              angle: torch.Tensor | None, mirror: torch.Tensor | None) -> torch.Tensor:
     """Predicted displacements ``(B, 3)`` of ``rows`` in the original body frame (augmentations undone)."""
@@ -274,15 +253,15 @@ def _predict(model: PointNetDynamics, data: _Tensors, rows: torch.Tensor, shapes
     local = torch.searchsorted(shapes, data.shape_index[rows])  # row -> position in `shapes` (sorted)
     if mirror is not None:
         flip = mirror[local]
-        static = torch.where(flip[:, None], _mirror_static(static), static)
-        push = torch.where(flip[:, None], _mirror_push(push), push)
+        static = torch.where(flip[:, None], mirror_rows(static), static)
+        push = torch.where(flip[:, None], mirror_push(push), push)
         flipped = outline.clone()
         flipped[..., 1] = -flipped[..., 1]
         flipped[..., 3] = -flipped[..., 3]
         outline = torch.where(mirror[:, None, None], flipped, outline)
     if angle is not None:
-        static = _rotate_pairs(static, angle[local], N_VECTOR_COLUMNS // 2)
-        push = _augment_push(push, angle[local])
+        static = rotate_pairs(static, angle[local], N_VECTOR_COLUMNS // 2)
+        push = rotate_push(push, angle[local])
         turned = rotate(outline[..., :4].reshape(*outline.shape[:2], 2, 2), angle[:, None, None])
         outline = torch.cat([turned.reshape(*outline.shape[:2], 4), outline[..., 4:]], dim=-1)
     embedding = model.encoder(outline, global_)[local]
@@ -296,14 +275,21 @@ def _predict(model: PointNetDynamics, data: _Tensors, rows: torch.Tensor, shapes
 
 
 def _evaluate(model: PointNetDynamics, data: _Tensors, chunk: int = 8192) -> np.ndarray:
-    """Per-transition point errors (m) in eval mode, no augmentation."""
+    """Per-transition point errors (m) in eval mode: no augmentation, averaged over the model's ``views`` (the
+    frames of :func:`~pushmodels.pointnet.view_frames`, as :meth:`PointNetDynamics.displacement` does)."""
     model.eval()
     errors = []
+    frames = view_frames(model.views)
     with torch.no_grad():
         for lo in range(0, len(data.delta), chunk):
             rows = torch.arange(lo, min(lo + chunk, len(data.delta)))
             shapes = torch.unique(data.shape_index[rows])
-            pred = _predict(model, data, rows, shapes, None, None)
+            pred = _predict(model, data, rows, shapes, None, None)  # the first frame is the body frame
+            for angle, mirrored in frames[1:]:
+                pred = pred + _predict(model, data, rows, shapes,
+                                       torch.full((len(shapes),), angle) if angle else None,
+                                       torch.full((len(shapes),), mirrored) if mirrored else None)
+            pred = pred / len(frames) if len(frames) > 1 else pred
             errors.append(mean_point_distance(data.cloud[data.shape_index[rows]], pred, data.delta[rows]))
     return torch.cat(errors).numpy() if errors else np.zeros(0)
 
@@ -331,8 +317,8 @@ def _fit_statistics(model: PointNetDynamics, data: _Tensors, config: ShapeGenera
     set_statistics(model, features, delta)
     n_static = data.static.shape[1]
     pairs = [(c, c + 1) for c in range(0, N_VECTOR_COLUMNS, 2)]
-    pairs += [(n_static + c, n_static + c + 1) for c in _PUSH_PAIRS]
-    odd = [n_static + c for c in _PUSH_ODD]
+    pairs += [(n_static + c, n_static + c + 1) for c in PUSH_PAIRS]
+    odd = [n_static + c for c in PUSH_ODD]
     for values, mean, std, value_pairs, value_odd in ((features, model.input_mean, model.input_std, pairs, odd),
                                                       (delta, model.output_mean, model.output_std, [(0, 1)], [2])):
         if config.rotate:
@@ -389,6 +375,7 @@ def train_shape_general(
         else:
             model = model.for_shape(train_data.shapes[0])
             fresh = False
+        model.views = config.views
         train_t = _tensors(train_data)
         val_t = _tensors(val_data) if val_data is not None else None
         if fresh:
@@ -468,7 +455,12 @@ def _family_record(shapes: Sequence[Shape]) -> dict[str, Any]:
     extents = np.array([s.extent for s in shapes])
     sizes = extents.max(1)
     aspects = extents.max(1) / extents.min(1)
-    return {"label": "any", "n_shapes": len(shapes), "size_range_m": [float(sizes.min()), float(sizes.max())],
+    families: dict[str, int] = {}
+    for shape in shapes:  # generated names are <family>-s<seed>-<index>; anything else counts as "other"
+        family = shape.name.split("-s")[0] if "-s" in shape.name else "other"
+        families[family] = families.get(family, 0) + 1
+    return {"label": "any", "n_shapes": len(shapes), "families": families,
+            "size_range_m": [float(sizes.min()), float(sizes.max())],
             "aspect_range": [float(aspects.min()), float(aspects.max())],
             "area_range_m2": [float(min(s.area for s in shapes)), float(max(s.area for s in shapes))]}
 
@@ -507,14 +499,15 @@ def save_shape_general(model: PointNetDynamics, out_dir: str | Path, *, data: Sh
     return save_checkpoint(model, out_dir, meta, extra_files=extra, overwrite=overwrite)
 
 
-def finetune(model: PointNetDynamics, dataset: str | Path, config: ShapeGeneralConfig | None = None,
+def finetune(model: PointNetDynamics, dataset: str | Path | ShapeSet, config: ShapeGeneralConfig | None = None,
              progress: Callable[[EpochRecord], None] | None = None
              ) -> tuple[PointNetDynamics, list[EpochRecord], dict[str, Any], ShapeSet]:
     """Adapt a shape-general model to the shape of ``dataset`` (a few hundred pushes are enough).
 
     Args:
         model: the shape-general model (its weights are not changed; a copy bound to the shape is trained).
-        dataset: pushes of one shape.
+        dataset: pushes of one shape: a dataset path, or a :class:`ShapeSet` already loaded (for instance some
+            trajectories of a larger file, ``data.trajectories(...)``).
         config: the settings; None: :meth:`ShapeGeneralConfig.for_finetuning`. With
             ``holdout_trajectories > 0`` that fraction of the trajectories (at least one) is held out, reported
             as the validation error and picks the best epoch; with 0 every push is trained on, the history's
@@ -531,9 +524,12 @@ def finetune(model: PointNetDynamics, dataset: str | Path, config: ShapeGeneralC
         DatasetError: the dataset holds several shapes.
     """
     config = ShapeGeneralConfig.for_finetuning() if config is None else config
-    data = load_shape_set([dataset])
+    data = dataset if isinstance(dataset, ShapeSet) else load_shape_set([dataset])
     if len(data.shapes) != 1:
-        raise DatasetError(f"fine-tuning needs the data of one shape; {str(dataset)!r} holds {len(data.shapes)}.")
+        where = "the data" if isinstance(dataset, ShapeSet) else repr(str(dataset))
+        raise DatasetError(f"fine-tuning needs the data of one shape; {where} holds {len(data.shapes)}.")
+    if len(data) == 0:
+        raise DatasetError("fine-tuning needs at least one push; the data holds none.")
     rng = np.random.default_rng(np.random.SeedSequence([config.seed, 23]))
     held: set[int] = set()
     if config.holdout_trajectories > 0:
@@ -542,6 +538,7 @@ def finetune(model: PointNetDynamics, dataset: str | Path, config: ShapeGeneralC
         held = set(rng.choice(trajectories, size=n_held, replace=False).tolist())
     is_val = np.isin(data.trajectory, sorted(held))
     bound = model.for_shape(data.shapes[0])
+    bound.views = config.views
     generator = torch.Generator().manual_seed(int(config.seed))
     with _torch_threads(config.threads):
         torch.manual_seed(int(config.seed))

@@ -1,6 +1,6 @@
 """Development shapes for fine-tuning choices: zero-shot and fine-tuned errors of a shape-general checkpoint.
 
-Usage: python scripts/dev_finetune.py [--checkpoint pushmodels/zoo/pointnet-any] [--zero-shot-only]
+Usage: python scripts/dev_finetune.py [--checkpoint pushmodels/zoo/pointnet-any] [--zero-shot-only] [--views V] [--m-folds N]
 
 The fine-tuning defaults (``ShapeGeneralConfig.for_finetuning``) and any change of the shape-general model are
 chosen on these shapes, never on ``datasets/test``: ``shapes/handmade/T.json`` and nine generated letters
@@ -57,12 +57,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--checkpoint", type=Path, default=ROOT / "pushmodels" / "zoo" / "pointnet-any")
     parser.add_argument("--zero-shot-only", action="store_true", help="skip fine-tuning (seconds, not minutes)")
+    parser.add_argument("--views", type=int, default=None,
+                        help="frames the fine-tuned model averages over (default: that of `pushctl zoo finetune`)")
+    parser.add_argument("--m-folds", type=int, default=0, metavar="N",
+                        help="also fine-tune on N disjoint 20-trajectory (about 200-push) parts of datasets/M.h5 "
+                             "(seed 0, the geo-M training file) and score on datasets/finetune/M.h5 (seed 2001): "
+                             "M without its test set; about 45 s per fold")
     args = parser.parse_args()
     DEV.mkdir(parents=True, exist_ok=True)
     names = _build_dev_data()
     torch.set_num_threads(1)
     shape_general = cast(PointNetDynamics, load_checkpoint(args.checkpoint).model)
-    config = ShapeGeneralConfig.for_finetuning(threads=1)
+    config = ShapeGeneralConfig.for_finetuning(threads=1, **({} if args.views is None else {"views": args.views}))
     zero_shot, tuned = [], []
     for name in names:
         test = load_shape_set([DEV / f"{name}-test.h5"])
@@ -78,6 +84,24 @@ def main() -> None:
     if tuned:
         summary += f", fine-tuned {np.mean(tuned):.2f} mm (worst {max(tuned):.2f})"
     print(summary)
+    if args.m_folds:
+        _m_folds(shape_general, config, args.m_folds)
+
+
+def _m_folds(shape_general: object, config: object, n_folds: int) -> None:
+    """Fine-tune on parts of M's training file, score on M's fine-tuning file (never on its test set)."""
+    from pushmodels.shape_general import evaluate_shape_set, finetune, load_shape_set
+
+    train = load_shape_set([ROOT / "datasets" / "M.h5"])
+    score = load_shape_set([ROOT / "datasets" / "finetune" / "M.h5"])
+    errors = []
+    for fold in range(n_folds):
+        part = train.trajectories(range(20 * fold, 20 * fold + 20))
+        model, _, _, _ = finetune(shape_general, part, config)  # type: ignore[arg-type]
+        errors.append(evaluate_shape_set(model, score)["M"]["mean_mm"])
+        print(f"M fold {fold} ({len(part)} pushes of datasets/M.h5): fine-tuned {errors[-1]:.2f} mm on "
+              "datasets/finetune/M.h5", flush=True)
+    print(f"M over {n_folds} folds: fine-tuned {np.mean(errors):.2f} mm (range {min(errors):.2f}-{max(errors):.2f})")
 
 
 if __name__ == "__main__":

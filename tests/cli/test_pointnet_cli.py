@@ -53,7 +53,16 @@ def test_train_on_a_family_then_evaluate_finetune_and_push_a_new_shape(family: P
     finetuned = runner.invoke(app, ["zoo", "finetune", str(checkpoint), "--dataset", str(data), "--epochs", "3",
                                     "--out", str(tuned)])
     assert finetuned.exit_code == 0, finetuned.output
-    assert json.loads((tuned / "config.json").read_text())["shape"]["name"] == "part"
+    tuned_meta = json.loads((tuned / "config.json").read_text())
+    assert tuned_meta["shape"]["name"] == "part"
+    assert tuned_meta["model"]["config"]["views"] == 4 and tuned_meta["train"]["views"] == 4  # frame averaging
+    planned = runner.invoke(app, ["control", "run", "--task", "forward", "--shape", str(part), "--checkpoint",
+                                  str(tuned), "--samples", "64", "--horizon", "2", "--json", "--quiet"])
+    assert planned.exit_code == 0, planned.output
+    odd = runner.invoke(app, ["zoo", "finetune", str(checkpoint), "--dataset", str(data), "--epochs", "3",
+                              "--views", "3", "--out", str(tmp_path / "odd")])
+    assert "views=3 must be 1 or an even number" in one_error_line(odd)
+    assert not (tmp_path / "odd").exists()
 
     run = runner.invoke(app, ["control", "run", "--task", "forward", "--shape", str(part), "--checkpoint",
                               str(checkpoint), "--samples", "64", "--horizon", "2", "--json", "--quiet"])

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 import torch
 
-from pushdata import ConfigError
+from pushdata import ConfigError, DatasetError
 from pushmodels import load_checkpoint
-from pushmodels.shape_general import ShapeGeneralConfig, _rows, evaluate_shape_set, finetune
+from pushmodels.shape_general import ShapeGeneralConfig, _rows, evaluate_shape_set, finetune, load_shape_set
 
 ROOT = Path(__file__).resolve().parents[2]
 M_FINETUNE = ROOT / "datasets" / "finetune" / "M.h5"
@@ -29,7 +29,8 @@ def test_finetuning_defaults_are_the_documented_ones_and_overrides_apply() -> No
     config = ShapeGeneralConfig.for_finetuning(seed=3, epochs=10)
     assert (config.epochs, config.seed, config.learning_rate, config.weight_decay) == (10, 3, 5e-4, 0.0)
     assert (config.shapes_per_batch, config.pushes_per_shape, config.holdout_trajectories) == (1, 64, 0.0)
-    assert config.rotate and config.mirror and config.validation_shapes == 0.0
+    assert config.rotate and config.mirror and config.validation_shapes == 0.0 and config.views == 4
+    assert ShapeGeneralConfig().views == 1  # pretraining keeps single-frame models
     assert ShapeGeneralConfig.from_dict(config.to_dict()) == config
     with pytest.raises(ConfigError, match="holdout_trajectories=1.0"):
         ShapeGeneralConfig.for_finetuning(holdout_trajectories=1.0)
@@ -60,3 +61,15 @@ def test_finetuning_on_every_trajectory_is_deterministic_and_seeded(pointnet_any
     other, _, _, _ = finetune(pointnet_any.model, M_FINETUNE, ShapeGeneralConfig.for_finetuning(epochs=12, seed=6))
     assert not torch.equal(other.output_layer.weight, first.output_layer.weight)
     assert len(data) == 200
+
+
+def test_finetuning_takes_loaded_data_such_as_some_trajectories_of_a_file(pointnet_any) -> None:  # noqa: ANN001
+    data = load_shape_set([M_FINETUNE])
+    part = data.trajectories(range(10))
+    assert set(np.unique(part.trajectory).tolist()) == set(range(10)) and 0 < len(part) < len(data)
+    config = ShapeGeneralConfig.for_finetuning(epochs=3, seed=2)
+    tuned, history, _, used = finetune(pointnet_any.model, part, config)
+    assert len(used) == len(part) and len(history) == 3
+    assert evaluate_shape_set(tuned, data)["M"]["n"] == len(data)
+    with pytest.raises(DatasetError, match="holds none"):
+        finetune(pointnet_any.model, data.trajectories([999]), config)

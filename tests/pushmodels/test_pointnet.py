@@ -9,17 +9,25 @@ import numpy as np
 import pytest
 import torch
 
-from pushdata import get_shape
+from pushdata import ConfigError, get_shape, load
 from pushdata.shapes.generate import random_shapes
 from pushmodels import load_checkpoint
 from pushmodels.binding import bind_to_shape, family_warning
 from pushmodels.errors import CheckpointError
-from pushmodels.pointnet import N_VECTOR_COLUMNS, PointNetDynamics, push_features, shape_tables, static_rows
+from pushmodels.planar import mean_point_distance, relative_pose
+from pushmodels.pointnet import (
+    N_VECTOR_COLUMNS,
+    PointNetDynamics,
+    mirror_push,
+    mirror_rows,
+    push_features,
+    rotate_pairs,
+    shape_tables,
+    static_rows,
+    view_frames,
+)
 from pushmodels.shape_general import (
     ShapeGeneralConfig,
-    _mirror_push,
-    _mirror_static,
-    _rotate_pairs,
     evaluate_shape_set,
     finetune,
     load_shape_set,
@@ -72,7 +80,7 @@ def test_rotation_augmentation_matches_a_rotated_shape() -> None:
     rows = torch.tensor(static_rows(polygon, arcs))
     rotated = torch.tensor(static_rows(polygon @ rotation.T, arcs))
     n = len(arcs)
-    turned = _rotate_pairs(rows, torch.full((n,), angle, dtype=torch.float64), N_VECTOR_COLUMNS // 2)
+    turned = rotate_pairs(rows, torch.full((n,), angle, dtype=torch.float64), N_VECTOR_COLUMNS // 2)
     assert torch.allclose(turned, rotated, atol=1e-9)
 
 
@@ -84,12 +92,42 @@ def test_mirror_augmentation_matches_a_mirrored_shape_and_push() -> None:
     arcs = np.array([0.021, 0.13, 0.3, 0.52])
     rows = torch.tensor(static_rows(polygon, arcs))
     rows_mirrored = torch.tensor(static_rows(mirrored, perimeter - arcs))
-    assert torch.allclose(_mirror_static(rows), rows_mirrored, atol=1e-9)
+    assert torch.allclose(mirror_rows(rows), rows_mirrored, atol=1e-9)
     action = torch.tensor([[0.0, 0.3, 0.04], [0.0, -0.9, 0.08], [0.0, 1.2, 0.01], [0.0, 0.0, 0.05]],
                           dtype=torch.float64)
     action_mirrored = action * torch.tensor([1.0, -1.0, 1.0], dtype=torch.float64)
-    assert torch.allclose(_mirror_push(push_features(rows, action)), push_features(rows_mirrored, action_mirrored),
+    assert torch.allclose(mirror_push(push_features(rows, action)), push_features(rows_mirrored, action_mirrored),
                           atol=1e-12)
+
+
+def test_views_are_turned_and_mirrored_frames_and_bad_counts_are_refused() -> None:
+    assert view_frames(1) == [(0.0, False)]
+    assert view_frames(4) == [(0.0, False), (0.0, True), (math.pi, False), (math.pi, True)]
+    for views in (0, 3, 18, True):
+        with pytest.raises(ConfigError, match="views"):
+            PointNetDynamics(get_shape("U"), hidden=(8,), encoder=(8,), embed_dim=4, views=views)
+    with pytest.raises(ConfigError, match="views"):
+        ShapeGeneralConfig(views=5)
+
+
+def test_a_frame_averaged_model_plans_with_what_its_evaluation_scores(small_dataset_path: Path) -> None:
+    single = _model("U")
+    averaged = single.for_shape(get_shape("U"))
+    averaged.views = 4
+    transitions = load(small_dataset_path).transitions()
+    state, action = torch.from_numpy(transitions.state), torch.from_numpy(transitions.action)
+    truth = relative_pose(state, torch.from_numpy(transitions.next_state)).float()
+    cloud = single.cloud_body[None].expand(len(state), -1, -1)
+    data = load_shape_set([small_dataset_path])
+    for model in (single, averaged):
+        with torch.no_grad():
+            through_the_planner = relative_pose(state.float(), model(state.float(), action.float()))
+        error = mean_point_distance(cloud, through_the_planner, truth).mean().item() * 1e3
+        assert evaluate_shape_set(model, data)["U"]["mean_mm"] == pytest.approx(error, rel=1e-4)
+    with torch.no_grad():
+        assert not torch.allclose(single.displacement(action.float()), averaged.displacement(action.float()))
+    assert averaged.config()["views"] == 4 and "views" not in single.config()  # older configs stay as they were
+    assert averaged.for_shape(get_shape("L")).views == 4
 
 
 def test_shape_tables_agree_with_the_perimeter_table() -> None:
@@ -136,6 +174,8 @@ def test_multi_shape_training_learns_saves_loads_and_fine_tunes(family_paths: li
     loaded = load_checkpoint(folder)
     for name, value in model.state_dict().items():
         assert torch.equal(value, loaded.model.state_dict()[name])
+    assert loaded.meta["shape_general"]["families"] == {"convex": 1, "star": 1, "letter": 1, "cam": 1}
+    assert "(`shapes/family`: 1 cam, 1 convex, 1 letter, 1 star;" in (folder / "README.md").read_text()
     bound = bind_to_shape(loaded, get_shape("U"))
     assert bound.shape.name == "U"
     zero_shot = evaluate_shape_set(bound.model, load_shape_set([small_dataset_path]))["U"]["mean_mm"]
