@@ -14,6 +14,9 @@ future work is a network that reads the shape. ``pointnet`` does, and is SE(2)-i
   mean the same on every shape, whatever its perimeter table), the push direction ``d = -R(phi) n``, ``l``,
   the moment arm ``c x d`` and ``c . d``, ``cos phi``, ``sin phi`` and products with ``l``.
 - **Output**: the body-frame displacement ``delta = [dx_body, dy_body, dtheta]`` composed onto ``x_t``.
+- **Frame averaging** (``views``): optionally the prediction is the average over several body frames (turned
+  and mirrored, the exact symmetries of planar pushing), each displacement turned back first; fine-tuned
+  models use 4 (:func:`view_frames`).
 
 A model object is bound to one shape (its perimeter table and cloud are buffers, as for every
 :class:`~pushmodels.base.DynamicsModel`, so MPPI, evaluation and checkpoints treat it like any other);

@@ -110,13 +110,16 @@ class ShapeGeneralConfig:
         """The defaults of :func:`finetune` and ``pushctl zoo finetune``, with ``overrides`` applied.
 
         Every batch is 64 pushes of the one shape, turned and mirrored (the shape too); all trajectories are
-        trained on and the last weights kept; 1600 epochs (6400 steps on 200 pushes, about a minute on one
-        thread) of one-cycle up to 5e-4, no weight decay. Chosen on ten development shapes (``T`` and nine
-        letters of ``pushctl shape random --seed 7``, 200 pushes at seed 3001, tested on 500 at seed 3002) and on
-        5-fold trajectory splits of ``datasets/finetune/M.h5``, never on the test sets: mean 1.53 mm over the
-        development shapes against 1.80 mm for the former 200 epochs at 1e-3 with a fifth held out (2.50
-        zero-shot). Regularising toward the pretrained weights (L2-SP), adapting fewer parameters (the head, an
-        embedding offset) or averaging three seeds did not do better.
+        trained on and the last weights kept; 800 epochs (3200 steps on 200 pushes, about 30 s on one thread)
+        of one-cycle up to 5e-4, no weight decay; the fine-tuned model averages its prediction over 4 body
+        frames (``views``). Chosen on development data only, never on the test sets: ten development shapes
+        (``T`` and nine letters of ``pushctl shape random --seed 7``, 200 pushes at seed 3001, scored on 500 at
+        seed 3002) and 4 disjoint 200-push parts of ``datasets/M.h5`` scored on ``datasets/finetune/M.h5``
+        (``scripts/dev_finetune.py --m-folds 4``). With the 400-shape ``pointnet-any``: dev mean 0.89 mm and
+        M 2.01 mm (1.32 dev zero-shot), against 0.93 / 2.01 for 1600 epochs; one view instead of four cost
+        10 % on dev (1.10 against 1.00 mm, measured on a 300-epoch pretraining). Regularising toward the
+        pretrained weights (L2-SP), adapting fewer parameters (the head, an embedding offset) or averaging
+        three seeds did not do better (measured with the first release's model).
         """
         return cls(**{**_FINETUNE_DEFAULTS, **overrides})
     def to_dict(self) -> dict[str, Any]:
