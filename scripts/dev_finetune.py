@@ -1,11 +1,12 @@
 """Development shapes for fine-tuning choices: zero-shot and fine-tuned errors of a shape-general checkpoint.
 
-Usage: python scripts/dev_finetune.py [--checkpoint pushmodels/zoo/pointnet-any] [--zero-shot-only] [--views V] [--m-folds N]
+Usage: python scripts/dev_finetune.py [--checkpoint pushmodels/zoo/pointnet-any] [--zero-shot-only] [--views V]
+       [--m-folds N]
 
 The fine-tuning defaults (``ShapeGeneralConfig.for_finetuning``) and any change of the shape-general model are
 chosen on these shapes, never on ``datasets/test``: ``shapes/handmade/T.json`` and nine generated letters
 (``pushctl shape random --count 25 --seed 7 --family letter``, numbers 3, 5, 6, 8, 9, 10, 18, 23 and 24; none is
-in ``shapes/family``, seed 0). Each gets 200 pushes to fine-tune on (20 trajectories, seed 3001) and 500 to
+in ``shapes/family``, seeds 0, 11 and 12). Each gets 200 pushes to fine-tune on (20 trajectories, seed 3001) and 500 to
 score (50 trajectories, seed 3002), built once into ``data/dev/`` (gitignored, about 3 minutes). Prints one
 line per shape and the means; about 8 minutes with fine-tuning, on one CPU thread.
 """
