@@ -324,18 +324,19 @@ class PointNetDynamics(DynamicsModel):
             return cached[1], cached[2]
         frames = view_frames(self.views)
         tables, outlines = [], []
-        for angle, mirrored in frames:
-            rows, outline = self.static_table, self.outline
-            if mirrored:
-                rows = mirror_rows(rows)
-                outline = outline * outline.new_tensor([1.0, -1.0, 1.0, -1.0, 1.0])
-            turn = rows.new_full((len(rows),), angle)
-            tables.append(rotate_pairs(rows, turn, N_VECTOR_COLUMNS // 2))
-            vectors = rotate_pairs(outline[:, :4], outline.new_full((len(outline),), angle))
-            outlines.append(torch.cat([vectors, outline[:, 4:]], dim=1))
+        # normal tensors, usable outside inference mode (as in :meth:`embedding`)
         with torch.inference_mode(False), torch.set_grad_enabled(self.training):
+            for angle, mirrored in frames:
+                rows, outline = self.static_table, self.outline
+                if mirrored:
+                    rows = mirror_rows(rows)
+                    outline = outline * outline.new_tensor([1.0, -1.0, 1.0, -1.0, 1.0])
+                turn = rows.new_full((len(rows),), angle)
+                tables.append(rotate_pairs(rows, turn, N_VECTOR_COLUMNS // 2))
+                vectors = rotate_pairs(outline[:, :4], outline.new_full((len(outline),), angle))
+                outlines.append(torch.cat([vectors, outline[:, 4:]], dim=1))
             embeddings = self.encoder(torch.stack(outlines), self.global_features.expand(len(frames), -1))
-        result = (torch.stack(tables), embeddings)
+            result = (torch.stack(tables), embeddings)
         if not self.training:
             self._cached_views = (self.views, *result)
         return result

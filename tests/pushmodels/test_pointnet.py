@@ -126,6 +126,11 @@ def test_a_frame_averaged_model_plans_with_what_its_evaluation_scores(small_data
         assert evaluate_shape_set(model, data)["U"]["mean_mm"] == pytest.approx(error, rel=1e-4)
     with torch.no_grad():
         assert not torch.allclose(single.displacement(action.float()), averaged.displacement(action.float()))
+    fresh = averaged.for_shape(get_shape("U")).eval()
+    with torch.inference_mode():  # the per-view tables cached here serve calls outside inference mode too
+        planned = fresh.displacement(action.float())
+    with torch.no_grad():
+        assert torch.equal(fresh.displacement(action.float()), planned)
     assert averaged.config()["views"] == 4 and "views" not in single.config()  # older configs stay as they were
     assert averaged.for_shape(get_shape("L")).views == 4
 
