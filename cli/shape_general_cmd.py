@@ -2,9 +2,9 @@
 
 Examples::
 
-    pushctl shape random --count 200 --seed 0 --out shapes/family
-    pushctl dataset build --shape shapes/family --trajectories 20 --seed 0 --out data/family
-    pushctl zoo train --model pointnet --dataset data/family --out checkpoints/pointnet-any
+    pushctl shape random --count 300 --seed 5 --out shapes/mine      # or shapes/family, the zoo's 400 (in git)
+    pushctl dataset build --shape shapes/mine --trajectories 20 --seed 0 --out data/mine
+    pushctl zoo train --model pointnet --dataset data/mine --out checkpoints/pointnet-mine
     pushctl zoo eval pointnet-any --dataset my_part.h5                       # zero-shot on a new shape
     pushctl zoo finetune pointnet-any --dataset my_part.h5 --out checkpoints/pointnet-my_part
 """
