@@ -43,8 +43,8 @@ from pushmodels.features import PUSH_GEOMETRY_NAMES, point_index, push_geometry
 from pushmodels.planar import relative_pose, rotate
 
 __all__ = ["PointNetDynamics", "ShapeEncoder", "N_OUTLINE", "ARC_OFFSETS_M", "shape_tables", "N_PUSH_FEATURES",
-           "push_features", "static_rows", "rotate_pairs", "mirror_rows", "mirror_push", "rotate_push", "view_frames",
-           "MAX_VIEWS"]
+           "push_features", "static_rows", "rotate_pairs", "mirror_rows", "mirror_push", "rotate_push", "mirror_tokens",
+           "rotate_tokens", "view_frames", "check_views", "MAX_VIEWS"]
 
 N_OUTLINE = 64
 """Outline samples the encoder reads per shape."""
@@ -178,6 +178,34 @@ def rotate_push(push: torch.Tensor, angle: torch.Tensor) -> torch.Tensor:
     return out
 
 
+def check_views(views: Any, name: str = "views") -> int:
+    """``views`` as an int when it is 1 or an even number up to :data:`MAX_VIEWS`.
+
+    Raises:
+        ConfigError: anything else (``name`` is the option's name in the message).
+    """
+    if (isinstance(views, bool) or not isinstance(views, (int, np.integer))
+            or not (views == 1 or (2 <= views <= MAX_VIEWS and views % 2 == 0))):
+        raise ConfigError(f"{name}={views!r} must be 1 or an even number up to {MAX_VIEWS} (rotations, each also "
+                          "mirrored).")
+    return int(views)
+
+
+def mirror_tokens(tokens: torch.Tensor) -> torch.Tensor:
+    """Shape tokens ``(..., 5)`` (:func:`shape_tables`) mirrored about the body x axis: ``y`` and ``n_y`` negate."""
+    out = tokens.clone()
+    out[..., 1] = -out[..., 1]
+    out[..., 3] = -out[..., 3]
+    return out
+
+
+def rotate_tokens(tokens: torch.Tensor, angle: torch.Tensor) -> torch.Tensor:
+    """Shape tokens ``(..., M, 5)`` with the body frame turned by ``angle`` (rad, shape ``(...)``): the point and
+    its normal turn, the interior flag stays."""
+    turned = rotate(tokens[..., :4].reshape(*tokens.shape[:-1], 2, 2), angle[..., None, None])
+    return torch.cat([turned.reshape(*tokens.shape[:-1], 4), tokens[..., 4:]], dim=-1)
+
+
 def view_frames(views: int) -> list[tuple[float, bool]]:
     """The body frames ``(angle in rad, mirrored)`` a prediction with ``views`` views is averaged over.
 
@@ -264,11 +292,7 @@ class PointNetDynamics(DynamicsModel):
         self.hidden = _widths("hidden", hidden)
         self.encoder_widths = _widths("encoder", encoder)
         self.embed_dim = _widths("embed_dim", [embed_dim])[0]
-        if (isinstance(views, bool) or not isinstance(views, (int, np.integer))
-                or not (views == 1 or (2 <= views <= MAX_VIEWS and views % 2 == 0))):
-            raise ConfigError(f"views={views!r} must be 1 or an even number up to {MAX_VIEWS} (rotations, each "
-                              "also mirrored).")
-        self.views: int = int(views)
+        self.views: int = check_views(views)
         tables = shape_tables(shape)
         self.register_buffer("static_table", torch.tensor(tables["static"], dtype=torch.float32), persistent=False)
         self.register_buffer("outline", torch.tensor(tables["outline"], dtype=torch.float32), persistent=False)
@@ -329,12 +353,9 @@ class PointNetDynamics(DynamicsModel):
             for angle, mirrored in frames:
                 rows, outline = self.static_table, self.outline
                 if mirrored:
-                    rows = mirror_rows(rows)
-                    outline = outline * outline.new_tensor([1.0, -1.0, 1.0, -1.0, 1.0])
-                turn = rows.new_full((len(rows),), angle)
-                tables.append(rotate_pairs(rows, turn, N_VECTOR_COLUMNS // 2))
-                vectors = rotate_pairs(outline[:, :4], outline.new_full((len(outline),), angle))
-                outlines.append(torch.cat([vectors, outline[:, 4:]], dim=1))
+                    rows, outline = mirror_rows(rows), mirror_tokens(outline)
+                tables.append(rotate_pairs(rows, rows.new_full((len(rows),), angle), N_VECTOR_COLUMNS // 2))
+                outlines.append(rotate_tokens(outline, outline.new_tensor(angle)))
             embeddings = self.encoder(torch.stack(outlines), self.global_features.expand(len(frames), -1))
             result = (torch.stack(tables), embeddings)
         if not self.training:
@@ -381,11 +402,13 @@ class PointNetDynamics(DynamicsModel):
         total = torch.zeros(len(p), 3, dtype=push.dtype, device=push.device)
         for k, (angle, mirrored) in enumerate(view_frames(self.views)):
             seen = mirror_push(push) if mirrored else push
-            turn = seen.new_full((len(p),), angle)
-            seen = rotate_push(seen, turn)
+            turn = seen.new_full((len(p),), angle) if angle else None  # turning by 0 changes no bit
+            if turn is not None:
+                seen = rotate_push(seen, turn)
             out = self.network_batch(tables[k].index_select(0, p), seen, embeddings[k].expand(len(p), -1))
             out = out * self.output_std + self.output_mean
-            out = torch.cat([rotate_pairs(out[:, :2], -turn), out[:, 2:]], dim=1)
+            if turn is not None:
+                out = torch.cat([rotate_pairs(out[:, :2], -turn), out[:, 2:]], dim=1)
             total += out * out.new_tensor([1.0, -1.0, -1.0]) if mirrored else out
         return total / len(embeddings)
 

@@ -16,6 +16,7 @@ shape's cloud points moved by the predicted and by the true displacement, metres
 from __future__ import annotations
 
 import math
+import re
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -30,16 +31,18 @@ from pushdata.config import check_config_keys
 from pushmodels.base import set_statistics
 from pushmodels.planar import mean_point_distance, relative_pose, rotate
 from pushmodels.pointnet import (
-    MAX_VIEWS,
     N_VECTOR_COLUMNS,
     PUSH_ODD,
     PUSH_PAIRS,
     PointNetDynamics,
+    check_views,
     mirror_push,
     mirror_rows,
+    mirror_tokens,
     push_features,
     rotate_pairs,
     rotate_push,
+    rotate_tokens,
     shape_tables,
     view_frames,
 )
@@ -97,10 +100,7 @@ class ShapeGeneralConfig:
             raise ConfigError("ShapeGeneralConfig: learning_rate must be in (0, 1] and weight_decay in [0, 1].")
         if not 0 <= self.validation_shapes < 1:
             raise ConfigError(f"ShapeGeneralConfig.validation_shapes={self.validation_shapes!r} must be in [0, 1).")
-        if isinstance(self.views, bool) or not isinstance(self.views, int) or not (
-                self.views == 1 or (2 <= self.views <= MAX_VIEWS and self.views % 2 == 0)):
-            raise ConfigError(f"ShapeGeneralConfig.views={self.views!r} must be 1 or an even number up to "
-                              f"{MAX_VIEWS}.")
+        check_views(self.views, "ShapeGeneralConfig.views")
         if not 0 <= self.holdout_trajectories < 1:
             raise ConfigError(f"ShapeGeneralConfig.holdout_trajectories={self.holdout_trajectories!r} must be in "
                               "[0, 1) (0: fine-tune on every trajectory).")
@@ -161,9 +161,7 @@ class ShapeSet:
 
     def trajectories(self, numbers: Sequence[int]) -> ShapeSet:
         """The transitions of the given trajectory numbers (of every shape; shapes kept)."""
-        rows = np.isin(self.trajectory, np.asarray(list(numbers), dtype=np.int64))
-        return ShapeSet(self.shapes, self.sources, self.shape_index[rows], self.trajectory[rows], self.action[rows],
-                        self.delta[rows])
+        return _rows(self, np.isin(self.trajectory, np.asarray(list(numbers), dtype=np.int64)))
 
     def subset(self, shapes: Sequence[int]) -> ShapeSet:
         """The transitions of the given shape numbers, renumbered ``0..len(shapes)-1``."""
@@ -258,15 +256,11 @@ def _predict(model: PointNetDynamics, data: _Tensors, rows: torch.Tensor, shapes
         flip = mirror[local]
         static = torch.where(flip[:, None], mirror_rows(static), static)
         push = torch.where(flip[:, None], mirror_push(push), push)
-        flipped = outline.clone()
-        flipped[..., 1] = -flipped[..., 1]
-        flipped[..., 3] = -flipped[..., 3]
-        outline = torch.where(mirror[:, None, None], flipped, outline)
+        outline = torch.where(mirror[:, None, None], mirror_tokens(outline), outline)
     if angle is not None:
         static = rotate_pairs(static, angle[local], N_VECTOR_COLUMNS // 2)
         push = rotate_push(push, angle[local])
-        turned = rotate(outline[..., :4].reshape(*outline.shape[:2], 2, 2), angle[:, None, None])
-        outline = torch.cat([turned.reshape(*outline.shape[:2], 4), outline[..., 4:]], dim=-1)
+        outline = rotate_tokens(outline, angle)
     embedding = model.encoder(outline, global_)[local]
     out = model.network_batch(static, push, embedding) * model.output_std + model.output_mean
     if angle is not None:  # back to the original body frame
@@ -292,7 +286,7 @@ def _evaluate(model: PointNetDynamics, data: _Tensors, chunk: int = 8192) -> np.
                 pred = pred + _predict(model, data, rows, shapes,
                                        torch.full((len(shapes),), angle) if angle else None,
                                        torch.full((len(shapes),), mirrored) if mirrored else None)
-            pred = pred / len(frames) if len(frames) > 1 else pred
+            pred = pred / len(frames)  # exact for one frame
             errors.append(mean_point_distance(data.cloud[data.shape_index[rows]], pred, data.delta[rows]))
     return torch.cat(errors).numpy() if errors else np.zeros(0)
 
@@ -454,13 +448,17 @@ def evaluate_shape_set(model: PointNetDynamics, data: ShapeSet) -> dict[str, dic
 
 
 # ---------------------------------------------------------------------- checkpoints
+_GENERATED_NAME = re.compile(r"([a-z]+)-s\d+-\d+")  # the names of pushdata.shapes.generate.random_shapes
+
+
 def _family_record(shapes: Sequence[Shape]) -> dict[str, Any]:
     extents = np.array([s.extent for s in shapes])
     sizes = extents.max(1)
     aspects = extents.max(1) / extents.min(1)
     families: dict[str, int] = {}
     for shape in shapes:  # generated names are <family>-s<seed>-<index>; anything else counts as "other"
-        family = shape.name.split("-s")[0] if "-s" in shape.name else "other"
+        generated = _GENERATED_NAME.fullmatch(shape.name)
+        family = generated.group(1) if generated else "other"
         families[family] = families.get(family, 0) + 1
     return {"label": "any", "n_shapes": len(shapes), "families": families,
             "size_range_m": [float(sizes.min()), float(sizes.max())],

@@ -20,6 +20,7 @@ import time
 
 import numpy as np
 import torch
+from _act_timing import median_act_ms
 
 import pushdata
 import pushmodels
@@ -57,14 +58,7 @@ def main() -> None:
                                      standoff=0.01 + shape.pusher_radius)}
         policies = {k: MPPIPolicy(model, task, shape, mppi=default_mppi_config(), weights=weights, bounds=bounds,
                                   workspace=DEFAULT_WORKSPACE, refusal_penalty=10.0, cost=c) for k, c in costs.items()}
-        observation = np.r_[task.start, task.goal]
-        times: dict[str, list[float]] = {k: [] for k in policies}
-        for _ in range(args.rounds):
-            for key, policy in policies.items():
-                started = time.perf_counter()
-                policy.act(observation, {})
-                times[key].append(time.perf_counter() - started)
-        median = {k: 1e3 * float(np.median(v[2:])) for k, v in times.items()}
+        median = median_act_ms(policies, np.r_[task.start, task.goal], args.rounds)
         print(f"{args.task} {name}: without the field {median['without']:.1f} ms, with {median['with']:.1f} ms "
               f"({median['with'] / median['without']:.2f}x); field {field.shape} built in {build:.2f} s")
 

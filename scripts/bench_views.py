@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
 
 import numpy as np
 import torch
+from _act_timing import median_act_ms
 
 import pushdata
 import pushmodels
@@ -51,14 +51,7 @@ def main() -> None:
             model.views = views
             policies[views] = MPPIPolicy(model, task, shape, mppi=default_mppi_config(), weights=weights,
                                          bounds=bounds, workspace=DEFAULT_WORKSPACE, refusal_penalty=10.0)
-        observation = np.r_[task.start, task.goal]
-        times: dict[int, list[float]] = {k: [] for k in policies}
-        for _ in range(args.rounds):
-            for views, policy in policies.items():
-                started = time.perf_counter()
-                policy.act(observation, {})
-                times[views].append(time.perf_counter() - started)
-        median = {k: 1e3 * float(np.median(v[2:])) for k, v in times.items()}
+        median = median_act_ms(policies, np.r_[task.start, task.goal], args.rounds)
         print(f"{args.task} {name}: " + ", ".join(f"views {k} {median[k]:.0f} ms ({median[k] / median[1]:.2f}x)"
                                                  for k in VIEWS), flush=True)
 

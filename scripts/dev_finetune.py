@@ -1,7 +1,7 @@
 """Development shapes for fine-tuning choices: zero-shot and fine-tuned errors of a shape-general checkpoint.
 
 Usage: python scripts/dev_finetune.py [--checkpoint pushmodels/zoo/pointnet-any] [--zero-shot-only] [--views V]
-       [--m-folds N]
+       [--epochs E] [--m-folds N]
 
 The fine-tuning defaults (``ShapeGeneralConfig.for_finetuning``) and any change of the shape-general model are
 chosen on these shapes, never on ``datasets/test``: ``shapes/handmade/T.json`` and nine generated letters
@@ -58,6 +58,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--checkpoint", type=Path, default=ROOT / "pushmodels" / "zoo" / "pointnet-any")
     parser.add_argument("--zero-shot-only", action="store_true", help="skip fine-tuning (seconds, not minutes)")
+    parser.add_argument("--epochs", type=int, default=None,
+                        help="fine-tuning epochs (default: those of `pushctl zoo finetune`)")
     parser.add_argument("--views", type=int, default=None,
                         help="frames the fine-tuned model averages over (default: that of `pushctl zoo finetune`)")
     parser.add_argument("--m-folds", type=int, default=0, metavar="N",
@@ -69,7 +71,8 @@ def main() -> None:
     names = _build_dev_data()
     torch.set_num_threads(1)
     shape_general = cast(PointNetDynamics, load_checkpoint(args.checkpoint).model)
-    config = ShapeGeneralConfig.for_finetuning(threads=1, **({} if args.views is None else {"views": args.views}))
+    overrides = {k: v for k, v in (("views", args.views), ("epochs", args.epochs)) if v is not None}
+    config = ShapeGeneralConfig.for_finetuning(threads=1, **overrides)
     zero_shot, tuned = [], []
     for name in names:
         test = load_shape_set([DEV / f"{name}-test.h5"])

@@ -135,6 +135,14 @@ def test_a_frame_averaged_model_plans_with_what_its_evaluation_scores(small_data
     assert averaged.for_shape(get_shape("L")).views == 4
 
 
+def test_the_family_record_counts_generated_families_and_user_shapes_as_other() -> None:
+    from pushmodels.shape_general import _family_record
+
+    shapes = [*random_shapes(3, seed=2, families=["notched", "star"]), get_shape("U")]
+    named = type(shapes[0])("my-shape-s", shapes[0].polygon_body)  # a user's name with "-s" in it: no family
+    assert _family_record([*shapes, named])["families"] == {"notched": 2, "star": 1, "other": 2}
+
+
 def test_shape_tables_agree_with_the_perimeter_table() -> None:
     shape = get_shape("U")
     tables = shape_tables(shape)
